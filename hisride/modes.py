@@ -1,0 +1,398 @@
+"""Modes of the half-cars and the two 'equivalent' conventional cars.
+
+Exact modes of the HIS car are the roots of det D(s) = 0, D(s) the exact
+(irrational) dynamic stiffness of :func:`hisride.vehicle.dynamic_stiffness`.
+They are found per mode in two stages:
+
+1. a fixed-point start: the quadratic eigenproblem with the HIS stiffness
+   frozen at the current modal frequency, K + Re K_his(j w) and
+   C + Im K_his(j w) / w, solved and re-solved at the new frequency (the
+   classic iteration for frequency-dependent stiffness);
+2. Newton's method on det D(s) with a central-difference derivative
+   (D is holomorphic in s), to machine precision.
+
+Labels come from the mode shapes by a one-to-one assignment (Hungarian
+method) on kinetic-energy fractions, so no root carries two labels:
+``bounce`` (body heave), ``roll`` (body roll), ``hop_bounce`` (wheels in
+phase) and ``hop_roll`` (wheels in anti-phase).
+
+The equivalent cars (seed paper, "System description", steps 1-4) keep the
+masses and tyres and replace springs and cylinders by one spring k_e and one
+damper c_e per side, chosen so that their bounce (resp. roll) eigenvalue
+equals the HIS car's.  For a target eigenvalue lambda the conventional
+dynamic stiffness is A0 + kappa L^T L with kappa = k_e + lambda c_e; since
+L^T L has rank 2, det is a quadratic in kappa, solved in closed form, then
+polished by Newton's method on the eigenvalue residual.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import linalg
+from scipy.optimize import linear_sum_assignment
+
+from .errors import ConvergenceError, ParameterError
+from .hydraulics.network import his_stiffness
+from .mechanics import DOFS, damping_matrix, mass_matrix, stiffness_matrix, strut_rows
+from .params import Vehicle
+from .vehicle import dynamic_stiffness
+
+__all__ = ["MODE_LABELS", "Mode", "Modes", "Equivalent", "label_shapes",
+           "conventional_modes", "exact_modes", "equivalent", "equivalents"]
+
+MODE_LABELS = ("bounce", "roll", "hop_bounce", "hop_roll")
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One mode of vibration.
+
+    Attributes
+    ----------
+    label : str
+        One of :data:`MODE_LABELS`, or ``"hydraulic"`` for the fast poles of
+        the hydraulic states of an LTI model.
+    pole : complex
+        The eigenvalue s = -zeta w_n + j w_d [rad/s].
+    shape : ndarray of complex, shape (4,)
+        Mode shape in Y = [y_wl, y_wr, y, theta], largest |entry| = 1.
+    """
+
+    label: str
+    pole: complex
+    shape: np.ndarray = field(repr=False, compare=False)
+
+    @property
+    def f_hz(self) -> float:
+        """Undamped natural frequency |s| / (2 pi) [Hz]."""
+        return abs(self.pole) / (2 * np.pi)
+
+    @property
+    def zeta(self) -> float:
+        """Damping ratio -Re(s) / |s| [-]."""
+        return -self.pole.real / abs(self.pole)
+
+    @property
+    def f_damped_hz(self) -> float:
+        """Damped natural frequency Im(s) / (2 pi) [Hz]."""
+        return abs(self.pole.imag) / (2 * np.pi)
+
+    def as_dict(self) -> dict:
+        """{"f_hz": .., "zeta": ..}: the JSON form of the CLI."""
+        return {"f_hz": self.f_hz, "zeta": self.zeta}
+
+
+@dataclass(frozen=True)
+class Modes:
+    """The four structural modes of a half-car (plus any extra poles).
+
+    Attributes
+    ----------
+    bounce, roll, hop_bounce, hop_roll : Mode
+    extra : tuple of Mode
+        Poles that are not structural modes (e.g. hydraulic ones of an LTI model).
+    """
+
+    bounce: Mode
+    roll: Mode
+    hop_bounce: Mode
+    hop_roll: Mode
+    extra: tuple = ()
+
+    def __getitem__(self, label: str) -> Mode:
+        if label not in MODE_LABELS:
+            raise KeyError(label)
+        return getattr(self, label)
+
+    def __iter__(self):
+        return (getattr(self, k) for k in MODE_LABELS)
+
+    def as_dict(self) -> dict:
+        """{label: {"f_hz": .., "zeta": ..}} for the four structural modes."""
+        return {m.label: m.as_dict() for m in self}
+
+
+def _normalise(shape) -> np.ndarray:
+    shape = np.asarray(shape, dtype=complex)
+    return shape / shape[np.argmax(np.abs(shape))]
+
+
+def _energy_scores(v: Vehicle, shapes: np.ndarray) -> np.ndarray:
+    """Kinetic-energy fractions per label, shape (n, 4), for shapes (n, 4)."""
+    shapes = np.atleast_2d(shapes)
+    mu = 0.5 * (v.left.unsprung_mass + v.right.unsprung_mass)
+    wl, wr, y, th = shapes.T
+    parts = np.stack([v.body.mass * abs(y) ** 2,
+                      v.body.roll_inertia * abs(th) ** 2,
+                      2 * mu * abs(0.5 * (wl + wr)) ** 2,
+                      2 * mu * abs(0.5 * (wl - wr)) ** 2], axis=1)
+    return parts / parts.sum(axis=1, keepdims=True)
+
+
+def label_shapes(v: Vehicle, shapes) -> np.ndarray:
+    """Assign each label of :data:`MODE_LABELS` to one distinct shape.
+
+    Parameters
+    ----------
+    v : Vehicle
+        Supplies the masses that weight the energy fractions.
+    shapes : array_like, shape (n, 4), n >= 4
+        Candidate mode shapes in Y coordinates.
+
+    Returns
+    -------
+    ndarray of int, shape (4,)
+        Index into ``shapes`` for bounce, roll, hop_bounce, hop_roll.
+    """
+    scores = _energy_scores(v, shapes)
+    if scores.shape[0] < 4:
+        raise ConvergenceError(f"need at least 4 mode shapes to label, got {scores.shape[0]}")
+    rows, cols = linear_sum_assignment(-scores)
+    out = np.empty(4, dtype=int)
+    out[cols] = rows
+    return out
+
+
+def _qep(m, c, k):
+    """Eigenvalues and displacement eigenvectors of s^2 M + s C + K."""
+    n = m.shape[0]
+    minv = np.linalg.inv(m)
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ c]])
+    lam, vec = linalg.eig(a)
+    return lam, vec[:n].T
+
+
+def conventional_modes(v: Vehicle) -> Modes:
+    """Exact modes of a car without hydraulics (a quadratic eigenproblem).
+
+    Raises
+    ------
+    ParameterError
+        If ``v`` carries hydraulics (use :func:`exact_modes`).
+    """
+    if v.hydraulics is not None:
+        raise ParameterError("vehicle.hydraulics", "present", "must be None for conventional_modes")
+    return _modes_from_qep(v, mass_matrix(v), damping_matrix(v), stiffness_matrix(v))
+
+
+def _modes_from_qep(v, m, c, k) -> Modes:
+    lam, shapes = _qep(m, c, k)
+    # One eigenvalue per mode: the upper half-plane (or, for an overdamped
+    # mode, the real eigenvalue closer to the origin, picked by the labelling).
+    keep = lam.imag >= -1e-9 * np.abs(lam)
+    lam, shapes = lam[keep], shapes[keep]
+    idx = label_shapes(v, shapes)
+    return Modes(*(Mode(lbl, complex(lam[i]), _normalise(shapes[i]))
+                   for lbl, i in zip(MODE_LABELS, idx)))
+
+
+def _det_scaled(v: Vehicle, s) -> tuple[np.ndarray, np.ndarray]:
+    d = dynamic_stiffness(v, s)
+    # Hadamard's bound: |det D| <= prod of row norms; the ratio is scale free.
+    bound = np.prod(np.linalg.norm(d, axis=2), axis=1)
+    return np.linalg.det(d), bound
+
+
+def _newton_root(v: Vehicle, s0: complex, tol: float = 1e-13, max_iter: int = 60) -> complex:
+    s = complex(s0)
+    for _ in range(max_iter):
+        h = 1e-6 * abs(s)
+        det, _ = _det_scaled(v, np.array([s, s + h, s - h]))
+        deriv = (det[1] - det[2]) / (2 * h)
+        if deriv == 0:
+            break
+        step = det[0] / deriv
+        # Damp wild steps: a root is never further away than the mode's |s|.
+        if abs(step) > 0.5 * abs(s):
+            step *= 0.5 * abs(s) / abs(step)
+        s -= step
+        if abs(step) <= tol * abs(s):
+            return s
+    raise ConvergenceError(f"Newton iteration on det D(s) did not converge from s0 = {s0:.6g} "
+                           f"(last s = {s:.6g} rad/s)")
+
+
+def _frozen_qep(v: Vehicle, omega: float):
+    """QEP matrices with the HIS stiffness frozen at frequency ``omega`` [rad/s]."""
+    m, c, k = mass_matrix(v), damping_matrix(v), stiffness_matrix(v)
+    if omega <= 0:
+        kh = his_stiffness(v.hydraulics, v.body.half_spacing, [0.0])[0].real
+        w = 1e-3
+        ch = his_stiffness(v.hydraulics, v.body.half_spacing, [1j * w])[0].imag / w
+    else:
+        khs = his_stiffness(v.hydraulics, v.body.half_spacing, [1j * omega])[0]
+        kh, ch = khs.real, khs.imag / omega
+    return m, c + ch, k + kh
+
+
+def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
+    """Exact complex modes of a half-car (with or without HIS).
+
+    Parameters
+    ----------
+    v : Vehicle
+    starts : dict, optional
+        {label: s0} starting guesses [rad/s] (e.g. the poles of the LTI
+        model); by default they come from the frozen-stiffness iteration.
+
+    Returns
+    -------
+    Modes
+        Poles with |det D(s)| below 1e-10 of Hadamard's bound.
+
+    Raises
+    ------
+    ConvergenceError
+        If an iteration fails or two labels converge to the same root.
+    """
+    if v.hydraulics is None:
+        return conventional_modes(v)
+    if starts is None:
+        starts = {}
+        for label in MODE_LABELS:
+            guess = _modes_from_qep(v, *_frozen_qep(v, 0.0))[label].pole
+            for _ in range(4):
+                guess = _modes_from_qep(v, *_frozen_qep(v, abs(guess)))[label].pole
+            starts[label] = guess
+    roots = [_newton_root(v, starts[label]) for label in MODE_LABELS]
+    shapes = []
+    for s in roots:
+        d = dynamic_stiffness(v, [s])[0]
+        det, bound = np.linalg.det(d), np.prod(np.linalg.norm(d, axis=1))
+        if abs(det) > 1e-10 * bound:
+            raise ConvergenceError(f"root s = {s:.6g} rad/s leaves |det D| / bound = "
+                                   f"{abs(det) / bound:.2e} > 1e-10")
+        shapes.append(np.linalg.svd(d)[2][-1].conj())
+    for i in range(4):
+        for j in range(i):
+            if abs(roots[i] - roots[j]) <= 1e-6 * abs(roots[i]):
+                raise ConvergenceError(f"modes {MODE_LABELS[j]!r} and {MODE_LABELS[i]!r} "
+                                       f"converged to the same root {roots[i]:.6g} rad/s")
+    idx = label_shapes(v, np.array(shapes))
+    return Modes(*(Mode(lbl, complex(roots[i]), _normalise(shapes[i]))
+                   for lbl, i in zip(MODE_LABELS, idx)))
+
+
+@dataclass(frozen=True)
+class Equivalent:
+    """A conventional car whose ``mode`` eigenvalue equals the HIS car's.
+
+    Attributes
+    ----------
+    mode : str
+        ``"bounce"`` or ``"roll"``.
+    vehicle : Vehicle
+        The conventional car (k_e, c_e on both sides, no hydraulics).
+    k : float
+        Equivalent spring per side k_e [N/m].
+    c : float
+        Equivalent damper per side c_e [N s/m].
+    target : complex
+        The HIS car's eigenvalue [rad/s].
+    modes : Modes
+        All four modes of the equivalent car.
+    residual : float
+        |lambda_equivalent - target| / |target| [-].
+    """
+
+    mode: str
+    vehicle: Vehicle
+    k: float
+    c: float
+    target: complex
+    modes: Modes
+    residual: float
+
+
+def _conventional(v: Vehicle, k: float, c: float, mode: str) -> Vehicle:
+    return v.conventional(k, c, name=f"equivalent_{mode}")
+
+
+def equivalent(v: Vehicle, mode: str, target: complex | None = None,
+               tol: float = 1e-10) -> Equivalent:
+    """The conventional car matching the HIS car's ``mode`` eigenvalue.
+
+    Parameters
+    ----------
+    v : Vehicle
+        The HIS car (its masses and tyres are kept).
+    mode : {"bounce", "roll"}
+    target : complex, optional
+        The eigenvalue to match [rad/s]; default the exact HIS mode.
+    tol : float
+        Relative eigenvalue residual to reach.
+
+    Raises
+    ------
+    ConvergenceError
+        When no positive (k_e, c_e) reproduces the target as the ``mode``
+        eigenvalue of the conventional car.
+    """
+    if mode not in ("bounce", "roll"):
+        raise ParameterError("mode", mode, "must be 'bounce' or 'roll'")
+    if target is None:
+        target = exact_modes(v)[mode].pole
+    lam = complex(target)
+    if lam.imag <= 0:
+        raise ConvergenceError(f"target eigenvalue {lam:.6g} rad/s is not an oscillatory "
+                               "mode (Im <= 0): no equivalent (k_e, c_e) exists")
+    base = _conventional(v, 0.0, 0.0, mode)
+    a0 = lam ** 2 * mass_matrix(base) + lam * damping_matrix(base) + stiffness_matrix(base)
+    l_rows = strut_rows(v.body.half_spacing)
+    b = l_rows.T @ l_rows
+    scale = max(v.left.spring_stiffness, v.left.tyre_stiffness * 0.1, 1.0)
+    p0 = np.linalg.det(a0)
+    pp, pm = np.linalg.det(a0 + scale * b), np.linalg.det(a0 - scale * b)
+    # det(A0 + kappa B) = c0 + c1 kappa + c2 kappa^2 exactly (rank-2 B).
+    c2 = (pp + pm - 2 * p0) / (2 * scale ** 2)
+    c1 = (pp - pm) / (2 * scale)
+    candidates = np.roots([c2, c1, p0]) if c2 != 0 else np.array([-p0 / c1])
+    best, tried = None, []
+    for kappa in candidates:
+        c_e = kappa.imag / lam.imag
+        k_e = kappa.real - lam.real * c_e
+        tried.append((k_e, c_e))
+        if not (k_e > 0 and c_e >= 0):
+            continue
+        k_e, c_e, modes, res = _polish(v, mode, lam, k_e, c_e, tol)
+        if res <= tol and (best is None or res < best[3]):
+            best = (k_e, c_e, modes, res)
+    if best is None:
+        raise ConvergenceError(
+            f"no conventional car has its {mode} eigenvalue at {lam:.6g} rad/s with "
+            f"k_e > 0, c_e >= 0 (candidates (k_e, c_e) = "
+            + ", ".join(f"({k:.4g}, {c:.4g})" for k, c in tried) + ")")
+    k_e, c_e, modes, res = best
+    return Equivalent(mode, _conventional(v, k_e, c_e, mode), k_e, c_e, lam, modes, res)
+
+
+def _polish(v, mode, lam, k_e, c_e, tol, max_iter=8):
+    """Newton on (k_e, c_e) for the labelled eigenvalue; returns residual too."""
+    def pole(k, c):
+        modes = conventional_modes(_conventional(v, k, c, mode))
+        return modes, modes[mode].pole
+    modes, p = pole(k_e, c_e)
+    res = abs(p - lam) / abs(lam)
+    for _ in range(max_iter):
+        if res <= tol * 1e-2:
+            break
+        hk, hc = 1e-6 * k_e, 1e-6 * max(c_e, 1.0)
+        dk = (pole(k_e + hk, c_e)[1] - p) / hk
+        dc = (pole(k_e, c_e + hc)[1] - p) / hc
+        jac = np.array([[dk.real, dc.real], [dk.imag, dc.imag]])
+        step = np.linalg.solve(jac, [lam.real - p.real, lam.imag - p.imag])
+        k_new, c_new = k_e + step[0], max(c_e + step[1], 0.0)
+        modes_new, p_new = pole(k_new, c_new)
+        res_new = abs(p_new - lam) / abs(lam)
+        if res_new >= res:
+            break
+        k_e, c_e, modes, p, res = k_new, c_new, modes_new, p_new, res_new
+    return k_e, c_e, modes, res
+
+
+def equivalents(v: Vehicle, modes: Modes | None = None) -> dict:
+    """Both equivalent cars: {"equivalent_bounce": Equivalent, "equivalent_roll": Equivalent}."""
+    modes = exact_modes(v) if modes is None else modes
+    return {f"equivalent_{m}": equivalent(v, m, modes[m].pole) for m in ("bounce", "roll")}

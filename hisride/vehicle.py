@@ -1,0 +1,147 @@
+"""Exact frequency responses of the HIS and conventional half-cars (eqs. 5-8).
+
+The exact (irrational) dynamic stiffness is
+
+    D(s) = s^2 M + s C + K + K_his(s)
+
+(K_his from :func:`hisride.hydraulics.network.his_stiffness`, zero for a
+conventional car) and the displacement FRFs are T(s) = D(s)^-1 F(s), with
+F(s) = diag(c_t s + k_t) on the wheel rows (eq. 5).  Everything is
+vectorised over frequency: one batched solve for all frequencies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ParameterError
+from .hydraulics.network import his_stiffness
+from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_stiffness,
+                        stiffness_matrix, strut_rows)
+from .params import Vehicle
+
+__all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "check_freqs_hz",
+           "dynamic_stiffness", "road_forcing", "frf", "output_frf", "outputs_from_frf"]
+
+INPUTS = ("left", "right")
+#: Rows of :func:`output_frf`: body bounce [m/s^2] and roll [rad/s^2]
+#: accelerations, dynamic tyre forces [N] (positive = more compression) and
+#: suspension deflections [m] (strut extension, positive = extended).
+OUTPUTS = ("bounce_acc", "roll_acc", "tyre_force_left", "tyre_force_right",
+           "deflection_left", "deflection_right")
+#: The four responses Y^R of eq. (8), as indices into OUTPUTS.
+PAPER_OUTPUTS = (0, 1, 2, 4)
+
+
+def check_freqs_hz(freqs_hz, name: str = "freqs_hz") -> np.ndarray:
+    """Validate frequencies in Hz: a finite, non-negative 1-D array."""
+    try:
+        f = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
+    except (TypeError, ValueError):
+        raise ParameterError(name, freqs_hz, "must be an array of numbers [Hz]") from None
+    if f.ndim != 1 or f.size == 0:
+        raise ParameterError(name, freqs_hz, "must be a non-empty 1-D array [Hz]")
+    if not np.all(np.isfinite(f)) or np.any(f < 0):
+        raise ParameterError(name, freqs_hz, "must be finite and >= 0 [Hz]")
+    return f
+
+
+def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:
+    """Exact dynamic stiffness D(s), shape (n, 4, 4), for Laplace values s [rad/s]."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    ss = s[:, None, None]
+    d = ss ** 2 * mass_matrix(v) + ss * damping_matrix(v) + stiffness_matrix(v)
+    if v.hydraulics is not None:
+        d = d + his_stiffness(v.hydraulics, v.body.half_spacing, s)
+    return d
+
+
+def road_forcing(v: Vehicle, s) -> np.ndarray:
+    """F(s) of eq. (5), shape (n, 4, 2): c_t s + k_t on the wheel rows."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    return road_stiffness(v) + s[:, None, None] * road_damping(v)
+
+
+def _exact_frf(v: Vehicle, freqs_hz) -> tuple[np.ndarray, np.ndarray]:
+    f = check_freqs_hz(freqs_hz)
+    s = 2j * np.pi * f
+    return s, np.linalg.solve(dynamic_stiffness(v, s), road_forcing(v, s))
+
+
+def frf(v: Vehicle, freqs_hz, method: str = "exact") -> np.ndarray:
+    """Displacement FRFs T(j omega) of eq. (5).
+
+    Parameters
+    ----------
+    v : Vehicle
+    freqs_hz : array_like
+        Frequencies [Hz], >= 0.
+    method : {"exact", "ss"}
+        ``"exact"``: the impedance / transfer-matrix model; ``"ss"``: the
+        rational LTI model of :func:`hisride.lti`.
+
+    Returns
+    -------
+    ndarray of complex, shape (n_freq, 4, 2)
+        [DOF x road input]; DOFs (y_wl, y_wr, y, theta) per road height
+        (xi_l, xi_r): m/m for the heights, rad/m for theta.
+
+    Examples
+    --------
+    >>> import hisride
+    >>> t = hisride.frf(hisride.typical(), [0.0])
+    >>> bool(abs(t[0, 2, 0] + t[0, 2, 1] - 1) < 1e-9)  # static: body follows the road
+    True
+    """
+    if method == "exact":
+        return _exact_frf(v, freqs_hz)[1]
+    if method == "ss":
+        from .lti import lti_frf
+        return lti_frf(v, freqs_hz)[0]
+    raise ParameterError("method", method, "must be 'exact' or 'ss'")
+
+
+def outputs_from_frf(v: Vehicle, s, t: np.ndarray) -> np.ndarray:
+    """The output FRFs of eq. (6) from displacement FRFs ``t`` (n, 4, 2) at ``s``."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    ss = s[:, None]
+    out = np.empty((s.size, len(OUTPUTS), 2), dtype=complex)
+    out[:, 0] = ss ** 2 * t[:, 2]
+    out[:, 1] = ss ** 2 * t[:, 3]
+    for k, corner in enumerate((v.left, v.right)):
+        unit = np.zeros(2)
+        unit[k] = 1.0
+        tyre = corner.tyre_stiffness + corner.tyre_damping * ss
+        out[:, 2 + k] = tyre * (unit - t[:, k])
+    out[:, 4:6] = np.einsum("ij,njk->nik", strut_rows(v.body.half_spacing), t)
+    return out
+
+
+def output_frf(v: Vehicle, freqs_hz, method: str = "exact", paper: bool = False) -> np.ndarray:
+    """Output FRFs H (eqs. 6-8): accelerations, tyre forces, deflections.
+
+    Parameters
+    ----------
+    v : Vehicle
+    freqs_hz : array_like
+        Frequencies [Hz].
+    method : {"exact", "ss"}
+    paper : bool
+        If True, only the four rows of eq. (8), [bounce acc, roll acc, left
+        tyre force, left deflection]; otherwise all rows of :data:`OUTPUTS`.
+
+    Returns
+    -------
+    ndarray of complex, shape (n_freq, 6 or 4, 2)
+        Per unit road height at the left and right tyre: m/s^2/m, rad/s^2/m,
+        N/m and m/m.
+    """
+    if method == "exact":
+        s, t = _exact_frf(v, freqs_hz)
+        h = outputs_from_frf(v, s, t)
+    elif method == "ss":
+        from .lti import lti_frf
+        h = lti_frf(v, freqs_hz)[1]
+    else:
+        raise ParameterError("method", method, "must be 'exact' or 'ss'")
+    return h[:, list(PAPER_OUTPUTS)] if paper else h
