@@ -1,3 +1,34 @@
-"""hisride: ride analysis of half-cars with hydraulically interconnected suspensions."""
-from .io import load_vehicle, save_vehicle, typical
-from .vehicle import frf, output_frf
+"""hisride: ride analysis of half-cars with hydraulically interconnected suspensions.
+
+The public API, re-exported here:
+
+* parameters: :class:`Vehicle` and its parts, :func:`typical`,
+  :func:`load_vehicle`, :func:`save_vehicle`;
+* exact model: :func:`frf` (displacement FRFs, eq. 5), :func:`output_frf`
+  (accelerations, tyre forces, deflections, eqs. 6-8);
+* modes: :func:`exact_modes`, :func:`equivalent`, :func:`fleet`.
+
+>>> import hisride
+>>> car = hisride.typical()
+>>> modes = hisride.exact_modes(car)
+>>> modes.roll.f_hz > modes.bounce.f_hz
+True
+"""
+
+__version__ = "0.1.0"
+
+from .errors import ConvergenceError, HisrideError, ModelError, ParameterError
+from .io import load_vehicle, save_vehicle, typical, vehicle_to_toml
+from .modes import Equivalent, Fleet, Mode, Modes, equivalent, exact_modes, fleet
+from .params import (Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid,
+                     Hydraulics, Pipe, Port, Valve, Vehicle)
+from .vehicle import OUTPUTS, frf, output_frf
+
+__all__ = [
+    "__version__", "HisrideError", "ParameterError", "ConvergenceError", "ModelError",
+    "load_vehicle", "save_vehicle", "typical", "vehicle_to_toml",
+    "Vehicle", "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
+    "Branch", "Port", "Circuit", "Hydraulics",
+    "frf", "output_frf", "OUTPUTS",
+    "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "fleet",
+]

@@ -396,3 +396,35 @@ def equivalents(v: Vehicle, modes: Modes | None = None) -> dict:
     """Both equivalent cars: {"equivalent_bounce": Equivalent, "equivalent_roll": Equivalent}."""
     modes = exact_modes(v) if modes is None else modes
     return {f"equivalent_{m}": equivalent(v, m, modes[m].pole) for m in ("bounce", "roll")}
+
+
+@dataclass(frozen=True)
+class Fleet:
+    """The three vehicles of the study: the HIS car and its two equivalents.
+
+    Attributes
+    ----------
+    his : Vehicle
+        The subject car (normally with hydraulics).
+    modes : Modes
+        Its exact modes.
+    equivalent_bounce, equivalent_roll : Equivalent
+    """
+
+    his: Vehicle
+    modes: Modes
+    equivalent_bounce: Equivalent
+    equivalent_roll: Equivalent
+
+    @property
+    def vehicles(self) -> dict:
+        """{"his": .., "equivalent_bounce": .., "equivalent_roll": ..} as Vehicles."""
+        return {"his": self.his, "equivalent_bounce": self.equivalent_bounce.vehicle,
+                "equivalent_roll": self.equivalent_roll.vehicle}
+
+
+def fleet(v: Vehicle) -> Fleet:
+    """Exact modes of ``v`` and its two equivalent conventional cars."""
+    modes = exact_modes(v)
+    eq = equivalents(v, modes)
+    return Fleet(v, modes, eq["equivalent_bounce"], eq["equivalent_roll"])

@@ -1,0 +1,170 @@
+"""The ``hisride`` command line: a thin layer over the library.
+
+Every command takes ``--vehicle FILE.toml`` (default: the embedded canonical
+car) and most take ``--json``.  Bad input prints one line to stderr and exits
+with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from . import __version__
+from .errors import HisrideError, ParameterError
+from .io import load_vehicle, typical
+from .mechanics import DOFS
+from .modes import MODE_LABELS, fleet
+from .vehicle import INPUTS, check_freqs_hz, frf
+
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error and exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _floats(text: str, name: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ParameterError(name, text, "must be comma-separated numbers, e.g. 0.5,1,2") from None
+
+
+def _vehicle(args):
+    return load_vehicle(args.vehicle) if args.vehicle else typical()
+
+
+def _dump(obj) -> None:
+    print(json.dumps(obj, indent=2))
+
+
+def _modes_json(fl) -> dict:
+    out = {"his": fl.modes.as_dict()}
+    for name in ("equivalent_bounce", "equivalent_roll"):
+        eq = getattr(fl, name)
+        out[name] = {"k": eq.k, "c": eq.c, "modes": eq.modes.as_dict()}
+    return out
+
+
+def modal_table(fl) -> str:
+    """The modal table of the three vehicles as text."""
+    lines = [f"{'vehicle':<18} {'mode':<11} {'f_n [Hz]':>9} {'zeta [-]':>9}"]
+    rows = [("his", fl.modes)] + [(n, getattr(fl, n).modes)
+                                  for n in ("equivalent_bounce", "equivalent_roll")]
+    for name, modes in rows:
+        for m in modes:
+            lines.append(f"{name:<18} {m.label:<11} {m.f_hz:9.4f} {m.zeta:9.4f}")
+    for n in ("equivalent_bounce", "equivalent_roll"):
+        eq = getattr(fl, n)
+        lines.append(f"{n}: k_e = {eq.k:.1f} N/m, c_e = {eq.c:.1f} N s/m per side "
+                     f"(eigenvalue residual {eq.residual:.1e})")
+    return "\n".join(lines)
+
+
+def _cmd_modes(args) -> int:
+    fl = fleet(_vehicle(args))
+    if args.json:
+        _dump(_modes_json(fl))
+    else:
+        print(modal_table(fl))
+    return 0
+
+
+def _cmd_frf(args) -> int:
+    freqs = check_freqs_hz(_floats(args.freqs, "--freqs"), "--freqs")
+    fl = fleet(_vehicle(args))
+    vehicles = {}
+    for name, veh in fl.vehicles.items():
+        t = frf(veh, freqs)
+        vehicles[name] = {inp: {dof: {"abs": np.abs(t[:, i, j]).tolist(),
+                                      "phase_deg": np.degrees(np.angle(t[:, i, j])).tolist()}
+                                for i, dof in enumerate(DOFS)}
+                          for j, inp in enumerate(INPUTS)}
+    if args.json:
+        _dump({"freqs_hz": freqs.tolist(), "vehicles": vehicles})
+        return 0
+    for name, data in vehicles.items():
+        for inp in INPUTS:
+            print(f"{name}, {inp} road input: |T| (phase deg)")
+            print(f"{'f [Hz]':>8} " + " ".join(f"{d:>20}" for d in DOFS))
+            for k, f in enumerate(freqs):
+                cells = [f"{data[inp][d]['abs'][k]:10.4g} ({data[inp][d]['phase_deg'][k]:6.1f})"
+                         for d in DOFS]
+                print(f"{f:8.3f} " + " ".join(f"{c:>20}" for c in cells))
+            print()
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from pathlib import Path
+    from .plots import plot_displacement_frf, save
+    fl = fleet(_vehicle(args))
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ParameterError("--out", str(out), f"cannot be created ({err.strerror})") from None
+    print(modal_table(fl))
+    freqs = np.linspace(0.0, 20.0, 801)
+    fig, _ = plot_displacement_frf(freqs, {n: frf(v, freqs) for n, v in fl.vehicles.items()})
+    path = save(fig, out / "figure2_frf.png")
+    print(f"wrote {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``hisride`` command."""
+    p = _Parser(prog="hisride", description="Ride analysis of half-cars with hydraulically "
+                                            "interconnected suspensions.")
+    p.add_argument("--version", action="version", version=f"hisride {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(sp, json_flag=True):
+        sp.add_argument("--vehicle", metavar="FILE.toml",
+                        help="vehicle file (default: the embedded canonical car)")
+        if json_flag:
+            sp.add_argument("--json", action="store_true", help="print JSON instead of tables")
+
+    sp = sub.add_parser("modes", help="exact modes of the HIS car and its two equivalent cars")
+    common(sp)
+    sp.set_defaults(func=_cmd_modes)
+
+    sp = sub.add_parser("frf", help="exact displacement FRFs at chosen frequencies")
+    common(sp)
+    sp.add_argument("--freqs", required=True, metavar="F1,F2,..", help="frequencies [Hz]")
+    sp.set_defaults(func=_cmd_frf)
+
+    sp = sub.add_parser("report", help="the study: modal table and figures")
+    common(sp, json_flag=False)
+    sp.add_argument("--out", default="hisride-report", metavar="DIR", help="output directory")
+    sp.set_defaults(func=_cmd_report)
+    return p
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``hisride`` console script; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except _UsageError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    except (HisrideError, ValueError) as err:
+        print(f"hisride: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
