@@ -195,15 +195,27 @@ def _det_scaled(v: Vehicle, s) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.det(d), bound
 
 
-def _newton_root(v: Vehicle, s0: complex, tol: float = 1e-13, max_iter: int = 60) -> complex:
+def _newton_root(v: Vehicle, s0: complex, found=(), tol: float = 1e-13,
+                 max_iter: int = 80) -> complex:
+    """Newton on det D(s), deflated by the roots already ``found``.
+
+    Deflation, det D(s) / prod(s - r_k), keeps the iteration from falling
+    back into a known root when two modes are close (the two wheel-hop modes).
+    """
     s = complex(s0)
+    found = np.asarray(found, dtype=complex)
+
+    def g(x):
+        return np.linalg.det(dynamic_stiffness(v, x)) / \
+            np.prod(x[:, None] - found[None, :], axis=1)
+
     for _ in range(max_iter):
         h = 1e-6 * abs(s)
-        det, _ = _det_scaled(v, np.array([s, s + h, s - h]))
-        deriv = (det[1] - det[2]) / (2 * h)
-        if deriv == 0:
+        val = g(np.array([s, s + h, s - h]))
+        deriv = (val[1] - val[2]) / (2 * h)
+        if deriv == 0 or not np.isfinite(deriv):
             break
-        step = det[0] / deriv
+        step = val[0] / deriv
         # Damp wild steps: a root is never further away than the mode's |s|.
         if abs(step) > 0.5 * abs(s):
             step *= 0.5 * abs(s) / abs(step)
@@ -256,7 +268,9 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
             for _ in range(4):
                 guess = _modes_from_qep(v, *_frozen_qep(v, abs(guess)))[label].pole
             starts[label] = guess
-    roots = [_newton_root(v, starts[label]) for label in MODE_LABELS]
+    roots: list = []
+    for label in MODE_LABELS:
+        roots.append(_newton_root(v, starts[label], found=roots))
     shapes = []
     for s in roots:
         d = dynamic_stiffness(v, [s])[0]
@@ -384,6 +398,8 @@ def _polish(v, mode, lam, k_e, c_e, tol, max_iter=8):
         jac = np.array([[dk.real, dc.real], [dk.imag, dc.imag]])
         step = np.linalg.solve(jac, [lam.real - p.real, lam.imag - p.imag])
         k_new, c_new = k_e + step[0], max(c_e + step[1], 0.0)
+        if not k_new > 0:
+            break
         modes_new, p_new = pole(k_new, c_new)
         res_new = abs(p_new - lam) / abs(lam)
         if res_new >= res:

@@ -22,7 +22,7 @@ is allowed.  :func:`hisride.load_vehicle` / :func:`hisride.save_vehicle`
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, replace
 from typing import Union
 
 from .errors import ParameterError
@@ -508,21 +508,20 @@ class Vehicle:
                 return False
         return True
 
+    def mirrored(self) -> "Vehicle":
+        """The left-right mirror image: sides swapped, theta reversed."""
+        h = self.hydraulics
+        if h is not None:
+            flip = {"left": "right", "right": "left"}
+            circuits = tuple(replace(c, ports=tuple(Port(flip[p.side], p.chamber) for p in c.ports))
+                             for c in h.circuits)
+            h = Hydraulics(h.fluid, h.cylinder_right, h.cylinder_left, circuits)
+        return Vehicle(f"{self.name}-mirrored", self.body, self.right, self.left, h)
+
     def conventional(self, stiffness: float, damping: float, name: str | None = None) -> "Vehicle":
         """A conventional car: same body, wheels and tyres, the struts replaced
         by a spring ``stiffness`` [N/m] and a damper ``damping`` [N s/m] per side."""
-        from dataclasses import replace
         corners = [replace(c, spring_stiffness=stiffness, damper=damping)
                    for c in (self.left, self.right)]
         return Vehicle(name or f"{self.name}-conventional", self.body, *corners, None)
 
-
-def replace_checked(obj, **changes):
-    """``dataclasses.replace`` that reports unknown field names as ParameterError."""
-    from dataclasses import replace
-    names = {f.name for f in fields(obj)}
-    for key in changes:
-        if key not in names:
-            raise ParameterError(f"{type(obj).__name__}.{key}", changes[key],
-                                 f"unknown field; known: {', '.join(sorted(names))}")
-    return replace(obj, **changes)

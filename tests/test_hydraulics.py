@@ -1,0 +1,116 @@
+"""Hydraulic elements and circuits: reciprocity, limits, resonances, passivity."""
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import hisride
+from hisride.hydraulics import elements as el
+from hisride.hydraulics import network as net
+
+FLUID = hisride.Fluid(870.0, 3.0e-5, 1.5e9)
+OMEGA = 2 * np.pi * np.logspace(-3, 3, 400)
+
+
+@pytest.mark.parametrize("friction", ["dissipative", "linear", "lossless"])
+@pytest.mark.parametrize("length,diameter", [(1.0, 0.025), (2.5, 0.010), (0.3, 0.004)])
+def test_pipe_is_reciprocal(friction, length, diameter):
+    a, b, c, d = el.pipe(hisride.Pipe(length, diameter, friction), FLUID, 1j * OMEGA)
+    # det T = 1 is reciprocity; cosh^2 - sinh^2 loses digits only as |cosh|^2 grows.
+    np.testing.assert_allclose(a * d - b * c, 1.0, atol=1e-9 * np.max(np.abs(a)) ** 2)
+    # The two-port admittance from T without assuming det = 1 is symmetric.
+    y12, y21 = -(a * d - b * c) / b, -1.0 / b
+    np.testing.assert_allclose(y12, y21, rtol=1e-9)
+
+
+def test_dissipative_pipe_low_frequency_limit():
+    """Z_s -> 128 mu L/(pi d^4) + s (4/3) rho L / A as omega -> 0."""
+    p = hisride.Pipe(1.0, 0.025)
+    w = 1e-4  # omega r0^2 / nu = 5e-4: the next term is that small relative
+    s = 1j * w
+    zs = s * FLUID.density / p.area * el.pipe_friction_factor(p, FLUID, s)
+    r = 128 * FLUID.dynamic_viscosity * p.length / (np.pi * p.diameter ** 4)
+    inertance = 4 / 3 * FLUID.density * p.length / p.area
+    np.testing.assert_allclose(zs.real, r, rtol=1e-6)
+    np.testing.assert_allclose(zs.imag / w, inertance, rtol=2e-3)
+    # ... and the whole pipe's series term b = Zc sinh(Gamma) -> R + s I.
+    b = el.pipe(p, FLUID, s)[1]
+    np.testing.assert_allclose(b.real, r, rtol=1e-6)
+
+
+def test_dissipative_pipe_high_frequency_tends_to_lossless():
+    p, q = hisride.Pipe(1.0, 0.025), hisride.Pipe(1.0, 0.025, "lossless")
+    s = 1j * 2 * np.pi * 1e5  # boundary layer ~ r0 / 1300: friction negligible
+    f = el.pipe_friction_factor(p, FLUID, s)
+    assert abs(f - 1) < 2e-2
+    assert el.pipe_friction_factor(q, FLUID, s) == 1
+
+
+def test_bessel_factor_does_not_overflow():
+    p = hisride.Pipe(1.0, 0.05)
+    f = el.pipe_friction_factor(p, FLUID, 1j * 2 * np.pi * np.array([1e6, 1e8]))
+    assert np.all(np.isfinite(f))
+
+
+def test_lossless_quarter_wave_resonance():
+    """A lossless pipe closed at one end, held at constant pressure at the other:
+    first resonance at c / (4 L)."""
+    p = hisride.Pipe(2.0, 0.02, "lossless")
+
+    def a_entry(f):  # p_in = a p_out with q_out = 0; p_in = 0 needs a = 0
+        return el.pipe(p, FLUID, 2j * np.pi * f)[0].real
+
+    f0 = FLUID.wave_speed / (4 * p.length)
+    root = brentq(a_entry, 0.5 * f0, 1.5 * f0, xtol=1e-12)
+    assert root == pytest.approx(f0, rel=1e-10)
+
+
+def test_canonical_branch_admittance():
+    car = hisride.typical()
+    branch = car.hydraulics.circuits[0].elements[2]
+    s = 1j * OMEGA
+    ca, ra = branch.accumulator.capacitance, branch.elements[0].resistance
+    np.testing.assert_allclose(el.branch_admittance(branch, FLUID, s),
+                               s * ca / (1 + s * ra * ca), rtol=1e-12)
+
+
+def test_volume_stiffness_static_limit_is_continuous():
+    car = hisride.typical()
+    h = car.hydraulics
+    c = h.circuits[0]
+    kv = net.volume_stiffness(c, h, np.array([0.0, 1e-7j]))
+    np.testing.assert_allclose(kv[1], kv[0], rtol=1e-6)
+    np.testing.assert_allclose(kv[0], 1 / net.total_capacitance(c, h))
+
+
+@pytest.mark.parametrize("variant", ["canonical", "asymmetric"])
+def test_his_dissipates_energy_at_every_frequency(variant):
+    from variants import asymmetric
+    car = hisride.typical() if variant == "canonical" else asymmetric(hisride.typical())
+    s = 1j * OMEGA
+    damping = net.his_stiffness(car.hydraulics, car.body.half_spacing, s) / s[:, None, None]
+    herm = 0.5 * (damping + np.conj(np.swapaxes(damping, 1, 2)))
+    eig = np.linalg.eigvalsh(herm)
+    assert np.all(eig >= -1e-9 * np.abs(eig).max(axis=1, keepdims=True))
+    # The port impedances are positive-real too.
+    for c in car.hydraulics.circuits:
+        z = net.port_impedance(c, car.hydraulics, s)
+        zh = 0.5 * (z + np.conj(np.swapaxes(z, 1, 2)))
+        e = np.linalg.eigvalsh(zh)
+        assert np.all(e >= -1e-9 * np.abs(e).max(axis=1, keepdims=True))
+
+
+def test_added_static_stiffness_closed_forms(car):
+    h = car.hydraulics
+    cyl, b = h.cylinder_left, car.body.half_spacing
+    cap = net.total_capacitance(h.circuits[0], h)
+    k0 = net.his_stiffness(h, b, [0.0])[0]
+    assert k0[3, 3].real == pytest.approx(2 * b ** 2 * (cyl.area_lower + cyl.area_upper) ** 2 / cap,
+                                          rel=1e-12)
+    assert k0[2, 2].real == pytest.approx(2 * cyl.area_rod ** 2 / cap, rel=1e-12)
+    # Anti-oppositional: bounce and roll stay uncoupled.
+    assert abs(k0[2, 3]) < 1e-9 * abs(k0[3, 3])
+    # C counts the accumulator, the pipes and the chambers.
+    acc = h.circuits[0].elements[2].accumulator.capacitance
+    pipes = 2 * np.pi * 0.025 ** 2 / 4 * 1.0 / 1.5e9
+    chambers = (2.0e-4 + 1.5e-4) / 1.5e9
+    assert cap == pytest.approx(acc + pipes + chambers, rel=1e-12)

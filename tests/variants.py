@@ -1,0 +1,33 @@
+"""Vehicle variants shared by the tests."""
+import dataclasses
+
+import hisride
+
+
+def long_thin(car):
+    """The canonical car with both pipes of each circuit 2.5 m long, 10 mm bore."""
+    h = car.hydraulics
+    circuits = []
+    for c in h.circuits:
+        els = tuple(dataclasses.replace(e, length=2.5, diameter=0.010)
+                    if isinstance(e, hisride.Pipe) else e for e in c.elements)
+        circuits.append(dataclasses.replace(c, elements=els))
+    return dataclasses.replace(car, name="long-thin",
+                               hydraulics=dataclasses.replace(h, circuits=tuple(circuits)))
+
+
+def asymmetric(car):
+    """An asymmetric variant: heavier left wheel, stiffer right tyre and spring,
+    bigger right cylinder, a longer pipe in circuit A."""
+    h = car.hydraulics
+    a = h.circuits[0]
+    els = list(a.elements)
+    els[1] = dataclasses.replace(els[1], length=1.7)
+    circuits = (dataclasses.replace(a, elements=tuple(els)), h.circuits[1])
+    hyd = dataclasses.replace(h, cylinder_right=dataclasses.replace(h.cylinder_right, bore=0.055),
+                              circuits=circuits)
+    return dataclasses.replace(
+        car, name="asymmetric",
+        left=dataclasses.replace(car.left, unsprung_mass=52.0),
+        right=dataclasses.replace(car.right, tyre_stiffness=170e3, spring_stiffness=19e3),
+        hydraulics=hyd)
