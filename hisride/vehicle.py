@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ParameterError
-from .hydraulics.network import his_stiffness
+from .hydraulics.network import his_factors
 from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_stiffness,
                         stiffness_matrix, strut_rows)
 from .params import Vehicle
@@ -49,11 +49,14 @@ def check_freqs_hz(freqs_hz, name: str = "freqs_hz") -> np.ndarray:
 def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:
     """Exact dynamic stiffness D(s), shape (n, 4, 4), for Laplace values s [rad/s]."""
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    ss = s[:, None, None]
-    d = ss ** 2 * mass_matrix(v) + ss * damping_matrix(v) + stiffness_matrix(v)
+    # One (n, k) @ (k, 16) product builds all of D: [s^2, s, 1, kv] @ [M; C; K; W (x) W].
+    basis = [s ** 2, s, np.ones_like(s)]
+    mats = [mass_matrix(v).reshape(1, 16), damping_matrix(v).reshape(1, 16),
+            stiffness_matrix(v).reshape(1, 16)]
     if v.hydraulics is not None:
-        d = d + his_stiffness(v.hydraulics, v.body.half_spacing, s)
-    return d
+        kv, kron = his_factors(v.hydraulics, v.body.half_spacing, s)
+        return (np.column_stack(basis + [kv]) @ np.concatenate(mats + [kron])).reshape(-1, 4, 4)
+    return (np.column_stack(basis) @ np.concatenate(mats).astype(complex)).reshape(-1, 4, 4)
 
 
 def road_forcing(v: Vehicle, s) -> np.ndarray:

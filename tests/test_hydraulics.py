@@ -114,3 +114,16 @@ def test_added_static_stiffness_closed_forms(car):
     pipes = 2 * np.pi * 0.025 ** 2 / 4 * 1.0 / 1.5e9
     chambers = (2.0e-4 + 1.5e-4) / 1.5e9
     assert cap == pytest.approx(acc + pipes + chambers, rel=1e-12)
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, np.pi / 4, 1.1, 1.45])
+def test_fast_laminar_factor_matches_scipy_bessel(angle):
+    """Series / Hankel evaluation vs scipy's exponentially scaled Bessel functions."""
+    from scipy import special
+    x = np.logspace(-6, 5, 4001) * np.exp(1j * angle)
+    ref = special.ive(0, x) / special.ive(2, x)
+    np.testing.assert_allclose(el.laminar_factor(x), ref, rtol=1e-11)
+    # z = j x: the textbook form -J0(z) / J2(z)
+    z = 1j * x[::50]
+    np.testing.assert_allclose(el.laminar_factor(x[::50]),
+                               -special.jve(0, z) / special.jve(2, z), rtol=1e-11)

@@ -51,7 +51,8 @@ def test_vectorised_frf_equals_pointwise_solve(car):
         rhs = np.zeros((4, 2), complex)
         rhs[0, 0] = car.left.tyre_stiffness + s * car.left.tyre_damping
         rhs[1, 1] = car.right.tyre_stiffness + s * car.right.tyre_damping
-        np.testing.assert_allclose(t[k], np.linalg.solve(d, rhs), rtol=1e-12)
+        # entries near zero (static cross terms) need an absolute floor: |T| ~ 1
+        np.testing.assert_allclose(t[k], np.linalg.solve(d, rhs), rtol=1e-12, atol=1e-14)
 
 
 def test_output_frf_definitions(car):

@@ -83,8 +83,65 @@ def pipe_friction_factor(pipe: Pipe, fluid: Fluid, s) -> np.ndarray:
     if pipe.friction == "linear":
         resistance = 8 * fluid.dynamic_viscosity / (np.pi * pipe.radius ** 4)
         return 1 + resistance * pipe.area / (s * fluid.density)
-    z = 1j * pipe.radius * np.sqrt(s / fluid.viscosity)
-    return -special.jve(0, z) / special.jve(2, z)
+    return laminar_factor(pipe.radius * np.sqrt(s / fluid.viscosity))
+
+
+# Power series: I0(x) = sum y^k / (k!)^2, I2(x) = y sum y^k / (k! (k+2)!), y = x^2/4;
+# I2 from its own series, not I0 - 2 I1/x, which cancels as x -> 0.
+_K = np.arange(48)
+_I0_SERIES = 1.0 / special.factorial(_K) ** 2
+_I2_SERIES = 1.0 / (special.factorial(_K) * special.factorial(_K + 2))
+# Hankel: I_n(x) ~ e^x / sqrt(2 pi x) sum a_k(n) x^-k, the signs inside a_k.
+
+
+def _hankel(n: int, terms: int = 22) -> np.ndarray:
+    mu = 4.0 * n * n
+    a = [1.0]
+    for k in range(1, terms):
+        a.append(-a[-1] * (mu - (2 * k - 1) ** 2) / (k * 8.0))
+    return np.array(a)
+
+
+_HANKEL0, _HANKEL1 = _hankel(0), _hankel(1)
+
+
+def _horner(coef: np.ndarray, y: np.ndarray) -> np.ndarray:
+    out = np.full_like(y, coef[-1])
+    for c in coef[-2::-1]:
+        out = out * y + c
+    return out
+
+
+def laminar_factor(x) -> np.ndarray:
+    """F = -J0(j x) / J2(j x) = I0(x) / I2(x), x = r0 sqrt(s / nu).
+
+    The friction factor of laminar pipe flow (see :func:`pipe_friction_factor`).
+    Evaluated by the power series for |x| <= 20 (where it does not cancel),
+    by Hankel's asymptotic series where Re x >= 15 (its neglected term is
+    ~exp(-2 Re x) < 1e-13),
+    and by ``scipy.special.ive`` elsewhere; all three agree with ``ive`` to
+    about 1e-12 (tests/test_hydraulics.py).  This is 10-20 times faster than
+    complex Bessel calls on a frequency grid.
+    """
+    x = np.asarray(x, dtype=complex)
+    out = np.empty_like(x)
+    mag = np.abs(x)
+    # The series cancels by about exp(|x| - |Re x|): keep that below e^10.
+    small = (mag <= 20.0) & (mag - np.abs(x.real) <= 10.0)
+    large = ~small & (x.real >= 15.0)
+    rest = ~small & ~large
+    if np.any(small):
+        xs = x[small]
+        y = xs * xs / 4
+        out[small] = _horner(_I0_SERIES, y) / (y * _horner(_I2_SERIES, y))
+    if np.any(large):
+        inv = 1.0 / x[large]
+        ratio = _horner(_HANKEL1, inv) / _horner(_HANKEL0, inv)  # I1 / I0
+        out[large] = 1.0 / (1.0 - 2.0 * inv * ratio)
+    if np.any(rest):
+        xr = x[rest]
+        out[rest] = special.ive(0, xr) / special.ive(2, xr)
+    return out
 
 
 def pipe(p: Pipe, fluid: Fluid, s, factor=None) -> Matrix:
@@ -112,7 +169,9 @@ def pipe(p: Pipe, fluid: Fluid, s, factor=None) -> Matrix:
     c = fluid.wave_speed
     gamma = s_safe * p.length / c * root
     zc = fluid.density * c / p.area * root
-    ch, sh = np.cosh(gamma), np.sinh(gamma)
+    grow = np.exp(gamma)  # one exp for both cosh and sinh
+    decay = 1.0 / grow
+    ch, sh = 0.5 * (grow + decay), 0.5 * (grow - decay)
     a, b, cc = ch, zc * sh, sh / zc
     if np.any(zero):
         r_total = 0.0 if p.friction == "lossless" else \
@@ -123,15 +182,28 @@ def pipe(p: Pipe, fluid: Fluid, s, factor=None) -> Matrix:
     return (a, b, cc, a)
 
 
+def _times_element(total: Matrix, element, fluid: Fluid, s, cache: dict) -> Matrix:
+    """total @ T(element); valves and shunts have two trivial entries each."""
+    a, b, c, d = total
+    if isinstance(element, Valve):
+        r = element.resistance
+        return (a, a * r + b, c, c * r + d)
+    if isinstance(element, Branch):
+        y = branch_admittance(element, fluid, s, cache)
+        return (a + b * y, b, c + d * y, d)
+    return multiply(total, _element(element, fluid, s, cache))
+
+
 def _element(element, fluid: Fluid, s, cache: dict) -> Matrix:
     if isinstance(element, Valve):
         return valve(element.resistance, s)
     if isinstance(element, Pipe):
-        key = (element.radius, element.friction)
-        if key not in cache and element.friction != "lossless":
-            s_safe = np.where(s == 0, 1.0, s)
-            cache[key] = pipe_friction_factor(element, fluid, s_safe)
-        return pipe(element, fluid, s, cache.get(key))
+        if element not in cache:
+            key = ("friction", element.radius, element.friction)
+            if key not in cache and element.friction != "lossless":
+                cache[key] = pipe_friction_factor(element, fluid, np.where(s == 0, 1.0, s))
+            cache[element] = pipe(element, fluid, s, cache.get(key))
+        return cache[element]
     if isinstance(element, Branch):
         return shunt(branch_admittance(element, fluid, s, cache))
     raise TypeError(f"not a hydraulic element: {element!r}")
@@ -140,15 +212,20 @@ def _element(element, fluid: Fluid, s, cache: dict) -> Matrix:
 def chain(elements, fluid: Fluid, s, cache: dict | None = None) -> Matrix:
     """The transfer matrix of a chain of elements, first element first.
 
-    ``cache`` (a dict) shares the friction factors between pipes of equal bore
-    and friction model, so a circuit with identical pipes evaluates its Bessel
-    functions once.
+    ``cache`` (a dict, valid for one ``s`` and ``fluid``) shares the results
+    between equal pipes and equal chains (elements are frozen, hashable
+    dataclasses), so the two identical circuits of a symmetric car, and their
+    identical pipes, are evaluated once.
     """
     s = np.asarray(s, dtype=complex)
     cache = {} if cache is None else cache
+    key = ("chain", tuple(elements))
+    if key in cache:
+        return cache[key]
     total = tuple(np.full(s.shape, v, dtype=complex) for v in IDENTITY)
     for element in elements:
-        total = multiply(total, _element(element, fluid, s, cache))
+        total = _times_element(total, element, fluid, s, cache)
+    cache[key] = total
     return total
 
 

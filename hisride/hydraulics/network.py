@@ -29,10 +29,10 @@ import numpy as np
 
 from ..mechanics import strut_rows
 from ..params import Branch, Circuit, Hydraulics, Pipe
-from .elements import chain, multiply, shunt
+from .elements import chain
 
 __all__ = ["port_areas", "chamber_capacitance", "total_capacitance", "circuit_chain",
-           "volume_stiffness", "port_impedance", "his_stiffness", "displacement_matrix"]
+           "volume_stiffness", "port_impedance", "his_stiffness", "his_factors", "displacement_matrix"]
 
 
 def port_areas(circuit: Circuit, hyd: Hydraulics) -> np.ndarray:
@@ -77,8 +77,11 @@ def circuit_chain(circuit: Circuit, hyd: Hydraulics, s, cache: dict | None = Non
     """Chain matrix (a, b, c, d) port to port, chamber compressibility included."""
     s = np.asarray(s, dtype=complex)
     cch = chamber_capacitance(circuit, hyd)
-    t = multiply(shunt(s * cch[0]), chain(circuit.elements, hyd.fluid, s, cache))
-    return multiply(t, shunt(s * cch[1]))
+    a, b, c, d = chain(circuit.elements, hyd.fluid, s, cache)
+    y0, y1 = s * cch[0], s * cch[1]
+    # [[1, 0], [y0, 1]] @ T @ [[1, 0], [y1, 1]], written out
+    c, d = c + y0 * a, d + y0 * b
+    return (a + b * y1, b, c + d * y1, d)
 
 
 def volume_stiffness(circuit: Circuit, hyd: Hydraulics, s, cache: dict | None = None) -> np.ndarray:
@@ -142,12 +145,21 @@ def his_stiffness(hyd: Hydraulics, half_spacing: float, s) -> np.ndarray:
         In the coordinates Y = [y_wl, y_wr, y, theta] [N/m, N, N m/rad].
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    out = np.zeros(s.shape + (4, 4), dtype=complex)
+    kv, kron = his_factors(hyd, half_spacing, s)
+    return (kv @ kron).reshape(s.size, 4, 4)
+
+
+def his_factors(hyd: Hydraulics, half_spacing: float, s) -> tuple[np.ndarray, np.ndarray]:
+    """K_his(s) as the product ``kv @ kron``, flattened: (n, 4 n_c) @ (4 n_c, 16).
+
+    K_ab = sum_ij W_ia kv_ij W_jb over all circuits; as one 2-D product it is
+    a single BLAS call instead of a stacked 4x4 product per frequency.
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
     cache: dict = {}
-    for circuit in hyd.circuits:
-        w = displacement_matrix(circuit, hyd, half_spacing)
-        kv = volume_stiffness(circuit, hyd, s, cache)
-        for i in range(2):
-            for j in range(2):  # 4 rank-one terms: cheaper than a general einsum
-                out += kv[:, i, j, None, None] * np.outer(w[i], w[j])
-    return out
+    kv = np.concatenate([volume_stiffness(c, hyd, s, cache).reshape(s.size, 4)
+                         for c in hyd.circuits], axis=1)
+    kron = np.concatenate([np.einsum("ia,jb->ijab", w, w).reshape(4, 16)
+                           for w in (displacement_matrix(c, hyd, half_spacing)
+                                     for c in hyd.circuits)])
+    return kv, kron.astype(complex)
