@@ -6,7 +6,9 @@ The public API, re-exported here:
   :func:`load_vehicle`, :func:`save_vehicle`;
 * exact model: :func:`frf` (displacement FRFs, eq. 5), :func:`output_frf`
   (accelerations, tyre forces, deflections, eqs. 6-8);
-* modes: :func:`exact_modes`, :func:`equivalent`, :func:`fleet`.
+* modes: :func:`exact_modes`, :func:`equivalent`, :func:`fleet`;
+* state space: :func:`lti` (the car as a named-signal ``control.StateSpace``),
+  :func:`lti_modes`, and ``frf(..., method="ss")``.
 
 >>> import hisride
 >>> car = hisride.typical()
@@ -23,12 +25,14 @@ from .modes import Equivalent, Fleet, Mode, Modes, equivalent, exact_modes, flee
 from .params import (Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid,
                      Hydraulics, Pipe, Port, Valve, Vehicle)
 from .vehicle import OUTPUTS, frf, output_frf
+from .statespace import ROAD_INPUTS, lti
+from .modes import lti_modes
 
 __all__ = [
     "__version__", "HisrideError", "ParameterError", "ConvergenceError", "ModelError",
     "load_vehicle", "save_vehicle", "typical", "vehicle_to_toml",
     "Vehicle", "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics",
-    "frf", "output_frf", "OUTPUTS",
+    "frf", "output_frf", "OUTPUTS", "lti", "ROAD_INPUTS", "lti_modes",
     "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "fleet",
 ]

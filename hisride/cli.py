@@ -15,6 +15,7 @@ import numpy as np
 
 from . import __version__
 from .errors import HisrideError, ParameterError
+from .hydraulics.rational import DEFAULT_BRANCHES
 from .io import load_vehicle, typical
 from .mechanics import DOFS
 from .modes import MODE_LABELS, fleet
@@ -72,8 +73,19 @@ def modal_table(fl) -> str:
     return "\n".join(lines)
 
 
+def _ss_fleet(fl):
+    """The fleet with every mode taken from the LTI models instead."""
+    from dataclasses import replace
+    from .modes import Fleet, equivalents, lti_modes
+    modes = lti_modes(fl.his)
+    eq = {n: replace(e, modes=lti_modes(e.vehicle)) for n, e in equivalents(fl.his, modes).items()}
+    return Fleet(fl.his, modes, eq["equivalent_bounce"], eq["equivalent_roll"])
+
+
 def _cmd_modes(args) -> int:
     fl = fleet(_vehicle(args))
+    if args.method == "ss":
+        fl = _ss_fleet(fl)
     if args.json:
         _dump(_modes_json(fl))
     else:
@@ -106,6 +118,59 @@ def _cmd_frf(args) -> int:
     return 0
 
 
+def _band(text: str, name: str = "--band") -> tuple[float, float]:
+    vals = _floats(text, name)
+    if len(vals) != 2 or not (0 <= vals[0] < vals[1]) or not np.all(np.isfinite(vals)):
+        raise ParameterError(name, text, "must be 'low,high' with 0 <= low < high [Hz], e.g. 0,20")
+    return vals[0], vals[1]
+
+
+def _cmd_check(args) -> int:
+    from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, accuracy, mode_errors
+    from .modes import lti_modes
+    from .statespace import lti
+    band = _band(args.band)
+    fl = fleet(_vehicle(args))
+    per, wide, n_states = {}, {}, {}
+    for name, veh in fl.vehicles.items():
+        sys = lti(veh, branches=args.branches)
+        n_states[name] = sys.nstates
+        per[name] = accuracy(veh, band, sys=sys)
+        wide[name] = accuracy(veh, (band[0], max(50.0, band[1])), sys=sys)
+    mag = max(a.max_mag for a in per.values())
+    phase = max(a.max_phase_deg for a in per.values())
+    ok = mag <= MAG_BOUND and phase <= PHASE_BOUND_DEG
+    result = {
+        "band_hz": list(band),
+        "max_rel_err_mag": mag,
+        "max_err_phase_deg": phase,
+        "n_states": n_states,
+        "modes_ss_vs_exact": mode_errors(lti_modes(fl.his, branches=args.branches), fl.modes),
+        "bounds": {"mag": MAG_BOUND, "phase_deg": PHASE_BOUND_DEG},
+        "within_bounds": ok,
+        "vehicles": {n: {"max_rel_err_mag": a.max_mag, "max_err_phase_deg": a.max_phase_deg}
+                     for n, a in per.items()},
+        "up_to_50hz": {"band_hz": list(next(iter(wide.values())).band_hz),
+                       "max_rel_err_mag": max(a.max_mag for a in wide.values()),
+                       "max_err_phase_deg": max(a.max_phase_deg for a in wide.values())},
+    }
+    if args.json:
+        _dump(result)
+    else:
+        print(f"LTI vs exact over {band[0]:g}-{band[1]:g} Hz (bounds {100 * MAG_BOUND:g} %, "
+              f"{PHASE_BOUND_DEG:g} deg):")
+        for n, a in per.items():
+            print(f"  {n:<18} {n_states[n]:3d} states  mag {100 * a.max_mag:7.4f} %  "
+                  f"phase {a.max_phase_deg:7.4f} deg")
+        w = result["up_to_50hz"]
+        print(f"  up to {w['band_hz'][1]:g} Hz: mag {100 * w['max_rel_err_mag']:.4f} %, "
+              f"phase {w['max_err_phase_deg']:.4f} deg")
+        for lbl, e in result["modes_ss_vs_exact"].items():
+            print(f"  mode {lbl:<11} f {100 * e['f_rel_err']:.4f} %  zeta {100 * e['zeta_rel_err']:.4f} %")
+        print("within bounds" if ok else "OUT OF BOUNDS")
+    return 0 if ok else 1
+
+
 def _cmd_report(args) -> int:
     from pathlib import Path
     from .plots import plot_displacement_frf, save
@@ -136,9 +201,18 @@ def build_parser() -> argparse.ArgumentParser:
         if json_flag:
             sp.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
-    sp = sub.add_parser("modes", help="exact modes of the HIS car and its two equivalent cars")
+    sp = sub.add_parser("modes", help="modes of the HIS car and its two equivalent cars")
     common(sp)
+    sp.add_argument("--method", choices=["exact", "ss"], default="exact",
+                    help="exact roots of det D(s) (default) or poles of the LTI model")
     sp.set_defaults(func=_cmd_modes)
+
+    sp = sub.add_parser("check", help="accuracy of the LTI models against the exact model")
+    common(sp)
+    sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
+    sp.add_argument("--branches", type=int, default=DEFAULT_BRANCHES, metavar="N",
+                    help=f"radial-mode branches per pipe (default {DEFAULT_BRANCHES})")
+    sp.set_defaults(func=_cmd_check)
 
     sp = sub.add_parser("frf", help="exact displacement FRFs at chosen frequencies")
     common(sp)

@@ -21,7 +21,7 @@ import numpy as np
 from .params import Vehicle
 
 __all__ = ["DOFS", "strut_rows", "mass_matrix", "damping_matrix", "stiffness_matrix",
-           "road_stiffness", "road_damping"]
+           "road_stiffness", "road_damping", "mechanical_block", "MECH_INPUTS", "MECH_OUTPUTS"]
 
 DOFS = ("y_wl", "y_wr", "y", "theta")
 
@@ -70,3 +70,83 @@ def road_damping(v: Vehicle) -> np.ndarray:
     out = np.zeros((4, 2))
     out[0, 0], out[1, 1] = v.left.tyre_damping, v.right.tyre_damping
     return out
+
+
+#: Outputs of :func:`mechanical_block`, in order.
+MECH_OUTPUTS = (
+    "y_wl", "y_wr", "y", "theta",                       # DOFs [m, rad]
+    "ydot_wl", "ydot_wr", "ydot", "thetadot",           # their rates [m/s, rad/s]
+    "e_l", "e_r", "edot_l", "edot_r",                   # strut extensions and rates
+    "bounce_acc", "roll_acc",                           # body accelerations
+    "tyre_force_left", "tyre_force_right",              # dynamic tyre forces [N]
+    "deflection_left", "deflection_right",              # = e_l, e_r [m]
+)
+#: Inputs of :func:`mechanical_block`.
+MECH_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r", "F_l", "F_r")
+
+
+def mechanical_block(v: Vehicle, name: str = "mech"):
+    """The half-car of eq. (3) as a ``control.ss`` with named signals.
+
+    ::
+
+        xi_l, xi_r       (road heights, m)       -->  +--------+ --> y_wl .. theta, rates,
+        xidot_l, xidot_r (road velocities, m/s)  -->  |  mech  |     e_l, e_r, edot_l, edot_r,
+        F_l, F_r         (strut forces, N)       -->  +--------+     accelerations, tyre forces,
+                                                                     deflections
+
+    States: x1 = Y and x2 = Ydot - M^-1 C_t xi, the velocity less the tyre
+    damper's instantaneous kick, so that the road velocity never enters the
+    state equation: x1' = x2 + M^-1 C_t xi, x2' = M^-1 (-C Ydot - K Y + K_t xi
+    + L^T F).  The road velocity reaches only the tyre-force outputs, through
+    c_t (the exact tyre force contains c_t xi_dot; supply xidot from a road
+    model, or s * xi in a frequency response).  The strut forces reach no
+    signal that feeds the hydraulics: edot has no feedthrough from F_l, F_r,
+    so the loop with the hydraulic block has no algebraic part.
+
+    Strut forces F are positive when they push body and wheel apart; they are
+    the HIS cylinder forces (the conventional springs and dampers are inside
+    this block).
+    """
+    import control
+
+    m, c, k = mass_matrix(v), damping_matrix(v), stiffness_matrix(v)
+    kt, ct = road_stiffness(v), road_damping(v)
+    minv = np.linalg.inv(m)
+    l_rows = strut_rows(v.body.half_spacing)
+    z42, i4 = np.zeros((4, 2)), np.eye(4)
+    kick = minv @ ct                                  # Ydot = x2 + kick xi
+    # x' = A x + B [xi, xidot, F]
+    a = np.block([[np.zeros((4, 4)), i4], [-minv @ k, -minv @ c]])
+    b = np.block([[kick, z42, z42], [minv @ (kt - c @ kick), z42, minv @ l_rows.T]])
+    # Outputs as rows of [x1, x2 | xi, xidot, F]
+    rows_x, rows_u = [], []
+
+    def out(cx, cu):
+        rows_x.append(cx)
+        rows_u.append(cu)
+
+    zero_u = np.zeros(6)
+    for i in range(4):
+        out(np.eye(8)[i], zero_u)
+    for i in range(4):
+        out(np.eye(8)[4 + i], np.concatenate([kick[i], np.zeros(4)]))
+    for j in range(2):
+        out(np.concatenate([l_rows[j], np.zeros(4)]), zero_u)
+    for j in range(2):
+        out(np.concatenate([np.zeros(4), l_rows[j]]),
+            np.concatenate([l_rows[j] @ kick, np.zeros(4)]))
+    for i in (2, 3):  # body accelerations: rows of the x2 equation (no kick on body rows)
+        out(a[4 + i], b[4 + i])
+    for j in range(2):  # k_t (xi - y_w) + c_t (xidot - ydot_w)
+        cx = np.zeros(8)
+        cx[j], cx[4 + j] = -kt[j, j], -ct[j, j]
+        cu = np.zeros(6)
+        cu[j] = kt[j, j] - ct[j, j] * kick[j, j]
+        cu[2 + j] = ct[j, j]
+        out(cx, cu)
+    for j in range(2):
+        out(np.concatenate([l_rows[j], np.zeros(4)]), zero_u)
+    states = list(DOFS) + [f"{d}_rate" for d in DOFS]
+    return control.ss(a, b, np.array(rows_x), np.array(rows_u), inputs=list(MECH_INPUTS),
+                      outputs=list(MECH_OUTPUTS), states=states, name=name)

@@ -444,3 +444,59 @@ def fleet(v: Vehicle) -> Fleet:
     modes = exact_modes(v)
     eq = equivalents(v, modes)
     return Fleet(v, modes, eq["equivalent_bounce"], eq["equivalent_roll"])
+
+
+def lti_modes(v: Vehicle, sys=None, branches: int | None = None) -> Modes:
+    """Modes of the LTI model from its poles (``control.poles`` / eig of A).
+
+    The four structural modes are picked among the oscillatory poles by their
+    eigenvectors: each pole scores, per label, the product of (a) the share
+    of its kinetic energy that is in the car's masses rather than in the
+    fluid's branch flows and (b) the label's kinetic-energy fraction of the
+    mode shape (as in :func:`label_shapes`); a one-to-one assignment then
+    picks the best pole per label.  All other poles are returned in
+    ``extra``, labelled ``"hydraulic"``.
+
+    Parameters
+    ----------
+    v : Vehicle
+    sys : control.StateSpace, optional
+        From :func:`hisride.lti`; built here with ``branches`` if omitted.
+    branches : int, optional
+        Pipe model order (default :data:`~hisride.hydraulics.rational.DEFAULT_BRANCHES`).
+    """
+    from .hydraulics.rational import DEFAULT_BRANCHES, FLOW_UNIT, his_parts
+    from .statespace import lti
+    branches = DEFAULT_BRANCHES if branches is None else branches
+    sys = lti(v, branches=branches) if sys is None else sys
+    a = np.asarray(sys.A)
+    lam, vec = np.linalg.eig(a)
+    c = np.asarray(sys.C)
+    out = sys.output_labels
+    shapes = (c[[out.index(d) for d in DOFS]] @ vec).T
+    rates = (c[[out.index(f"{d}dot" if d == "theta" else f"ydot{d[1:]}") for d in DOFS]]
+             @ vec).T
+    masses = np.diag(mass_matrix(v))
+    kin_mech = np.sum(masses * np.abs(rates) ** 2, axis=1)
+    kin_fluid = np.zeros(lam.size)
+    if v.hydraulics is not None:
+        _, inertance = his_parts(v.hydraulics, branches)
+        for i, label in enumerate(sys.state_labels):
+            key = label[len("his_"):] if label.startswith("his_") else None
+            if key in inertance:
+                kin_fluid += inertance[key] * np.abs(FLOW_UNIT * vec[i]) ** 2
+    share = kin_mech / np.maximum(kin_mech + kin_fluid, np.finfo(float).tiny)
+    osc = np.where(lam.imag > 1e-9 * np.abs(lam))[0]
+    if osc.size < 4:
+        raise ConvergenceError(f"the LTI model has {osc.size} oscillatory poles; "
+                               "4 structural modes are needed")
+    scores = share[osc, None] * _energy_scores(v, shapes[osc])
+    rows, cols = linear_sum_assignment(-scores)
+    picked = {MODE_LABELS[cl]: osc[r] for r, cl in zip(rows, cols)}
+    structural = [Mode(lbl, complex(lam[picked[lbl]]), _normalise(shapes[picked[lbl]]))
+                  for lbl in MODE_LABELS]
+    used = set(picked.values())
+    extra = tuple(Mode("hydraulic", complex(lam[i]), vec[:4, i])
+                  for i in np.argsort(np.abs(lam))
+                  if i not in used and lam[i].imag >= 0)
+    return Modes(*structural, extra=extra)

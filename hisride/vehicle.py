@@ -99,7 +99,7 @@ def frf(v: Vehicle, freqs_hz, method: str = "exact") -> np.ndarray:
     if method == "exact":
         return _exact_frf(v, freqs_hz)[1]
     if method == "ss":
-        from .lti import lti_frf
+        from .statespace import lti_frf
         return lti_frf(v, freqs_hz)[0]
     raise ParameterError("method", method, "must be 'exact' or 'ss'")
 
@@ -143,7 +143,7 @@ def output_frf(v: Vehicle, freqs_hz, method: str = "exact", paper: bool = False)
         s, t = _exact_frf(v, freqs_hz)
         h = outputs_from_frf(v, s, t)
     elif method == "ss":
-        from .lti import lti_frf
+        from .statespace import lti_frf
         h = lti_frf(v, freqs_hz)[1]
     else:
         raise ParameterError("method", method, "must be 'exact' or 'ss'")

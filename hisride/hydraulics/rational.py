@@ -1,0 +1,355 @@
+"""The hydraulic circuits as a rational, passive LTI block (``control.ss``).
+
+Why this approximation
+----------------------
+The exact pipe impedance is irrational, but laminar flow has an exact
+*modal* expansion.  The series admittance per unit length of a pipe of radius
+r0 is (Mittag-Leffler expansion of 2 J1(z) / (z J0(z)))::
+
+    1 / Z_s(s) = sum_k  g_k / (s + a_k),    g_k = 4 A / (rho alpha_k^2),
+                                            a_k = nu alpha_k^2 / r0^2,
+
+alpha_k the zeros of J0: the pipe behaves as a bank of parallel R-L branches
+(L_k = 1/g_k, R_k = a_k/g_k), one per radial velocity mode.  Keeping the
+first ``branches`` terms and lumping the rest into one more branch fitted to
+the remainder's exact low-frequency expansion (its DC conductance and its
+first moment, which carry the Poiseuille resistance 128 mu L/(pi d^4) and the
+4/3 low-frequency inertance exactly) gives a model that
+
+* is passive and stable by construction (every element is a positive R, L or C:
+  no fit, nothing to enforce afterwards),
+* keeps its physical meaning (each state is a pressure or a branch flow),
+* converges quickly: three branches per pipe reach 0.7 % over 0-20 Hz on the
+  canonical car and 0.4 % on 2.5 m x 10 mm lines, where a single lumped
+  branch misses by 20 % and 60 % (convergence table in the README, bound in
+  ``tests/test_lti.py``).
+
+Compressibility is lumped too: each pipe is ``segments`` Pi-sections, half
+its volume at each end of a section; the chambers (V/beta), the accumulators
+(C_a) and the valves (R) are exact lumped elements already.  Nodes without
+capacitance (between two valves) are eliminated algebraically, so no state is
+wasted and the block has D = 0.
+
+States are scaled (pressures in MPa, flows in 0.1 L/s) so that the matrices
+are well conditioned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy import special
+
+from ..errors import ParameterError
+from ..params import Branch, Circuit, Fluid, Hydraulics, Pipe, Valve
+from .network import chamber_capacitance, port_areas
+
+__all__ = ["DEFAULT_BRANCHES", "DEFAULT_SEGMENTS", "pipe_branches", "Network",
+           "circuit_network", "his_block", "his_parts", "PRESSURE_UNIT", "FLOW_UNIT"]
+
+#: Default number of exact radial-mode branches per pipe (plus one remainder branch).
+DEFAULT_BRANCHES = 3
+#: Default number of Pi-sections per pipe.
+DEFAULT_SEGMENTS = 1
+PRESSURE_UNIT = 1e6   # Pa: pressure states in MPa
+FLOW_UNIT = 1e-4      # m^3/s: flow states in 0.1 L/s
+
+
+def pipe_branches(pipe: Pipe, fluid: Fluid, branches: int = DEFAULT_BRANCHES):
+    """Inertances and resistances *per metre* of the pipe's parallel R-L bank.
+
+    Parameters
+    ----------
+    pipe : Pipe
+    fluid : Fluid
+    branches : int
+        Exact radial modes kept for the dissipative model (>= 0); a remainder
+        branch is added, so the bank has ``branches + 1`` entries.  The linear
+        model has one branch (R', rho/A), the lossless one (0, rho/A).
+
+    Returns
+    -------
+    inertance, resistance : ndarray
+        L_k [kg/m^5 per m] and R_k [Pa s/m^3 per m] of each branch.
+    """
+    rho, area = fluid.density, pipe.area
+    r_dc = 8 * fluid.dynamic_viscosity / (np.pi * pipe.radius ** 4)
+    if pipe.friction == "lossless":
+        return np.array([rho / area]), np.array([0.0])
+    if pipe.friction == "linear":
+        return np.array([rho / area]), np.array([r_dc])
+    if not isinstance(branches, (int, np.integer)) or branches < 0:
+        raise ParameterError("branches", branches, "must be an integer >= 0")
+    alpha = special.jn_zeros(0, branches) if branches else np.zeros(0)
+    g = 4 * area / (rho * alpha ** 2)
+    a = fluid.viscosity * alpha ** 2 / pipe.radius ** 2
+    # Exact sums over all modes: sum g/a = 1/R_dc, sum g/a^2 = (4/3) rho / (A R_dc^2).
+    m0 = 1 / r_dc - np.sum(g / a)
+    m1 = (4 / 3) * rho / area / r_dc ** 2 - np.sum(g / a ** 2)
+    a_rest = m0 / m1
+    g_rest = m0 * a_rest
+    g = np.append(g, g_rest)
+    a = np.append(a, a_rest)
+    return 1 / g, a / g
+
+
+@dataclass
+class Network:
+    """A lumped RLC network: node capacitances, resistors, R-L branches.
+
+    Attributes
+    ----------
+    caps : list of float
+        Node capacitances [m^3/Pa] (0 for an algebraic node).
+    resistors : list of (int, int, float)
+        (node_i, node_j, R [Pa s/m^3]).
+    banks : list of (int, int, float, float)
+        (node_i, node_j, L [kg/m^4], R [Pa s/m^3]), flow counted i -> j.
+    ports : list of int
+        The nodes of the circuit's two chambers.
+    """
+
+    caps: list
+    resistors: list
+    banks: list
+    ports: list
+
+    def node(self, cap: float) -> int:
+        self.caps.append(cap)
+        return len(self.caps) - 1
+
+    def attach(self, node: int, pending: float, cap: float) -> int:
+        """The node after a pending series resistance, carrying ``cap``."""
+        if pending == 0:
+            self.caps[node] += cap
+            return node
+        new = self.node(cap)
+        self.resistors.append((node, new, pending))
+        return new
+
+    def walk(self, elements, node: int, fluid: Fluid, branches: int, segments: int):
+        """Lay a chain of elements from ``node``; returns (node, pending R)."""
+        pending = 0.0
+        beta = fluid.bulk_modulus
+        for e in elements:
+            if isinstance(e, Valve):
+                pending += e.resistance
+            elif isinstance(e, Pipe):
+                ell = e.length / segments
+                half = e.area * ell / beta / 2
+                inert, res = pipe_branches(e, fluid, branches)
+                node = self.attach(node, pending, half)
+                pending = 0.0
+                for k in range(segments):
+                    nxt = self.node(half if k == segments - 1 else 2 * half)
+                    for lk, rk in zip(inert, res):
+                        self.banks.append((node, nxt, lk * ell, rk * ell))
+                    node = nxt
+            elif isinstance(e, Branch):
+                junction = node if pending == 0 else self.attach(node, pending, 0.0)
+                pending = 0.0
+                end, tail = self.walk(e.elements, junction, fluid, branches, segments)
+                self.attach(end, tail, e.accumulator.capacitance)
+                node = junction
+            else:  # pragma: no cover - Circuit validates its elements
+                raise TypeError(e)
+        return node, pending
+
+
+def circuit_network(circuit: Circuit, hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
+                    segments: int = DEFAULT_SEGMENTS) -> Network:
+    """The lumped network of one circuit, chambers included."""
+    if not isinstance(segments, (int, np.integer)) or segments < 1:
+        raise ParameterError("segments", segments, "must be an integer >= 1")
+    cch = chamber_capacitance(circuit, hyd)
+    net = Network([], [], [], [])
+    start = net.node(float(cch[0]))
+    end, pending = net.walk(circuit.elements, start, hyd.fluid, branches, segments)
+    last = net.attach(end, pending, float(cch[1]))
+    if last == start:
+        raise ParameterError("circuit.elements", circuit.name,
+                             "must separate the two ports by a valve or a pipe")
+    net.ports = [start, last]
+    return net
+
+
+def _network_matrices(net: Network, areas):
+    """Physical (A, B, C) of one network: inputs the two ports' volume rates
+    drawn (a_i e_dot), outputs the two port pressures [Pa]."""
+    n = len(net.caps)
+    caps = np.array(net.caps)
+    g = np.zeros((n, n))
+    for i, j, r in net.resistors:
+        g[i, i] += 1 / r
+        g[j, j] += 1 / r
+        g[i, j] -= 1 / r
+        g[j, i] -= 1 / r
+    nb = len(net.banks)
+    inc = np.zeros((n, nb))
+    ind = np.zeros(nb)
+    res = np.zeros(nb)
+    for b, (i, j, lk, rk) in enumerate(net.banks):
+        inc[i, b], inc[j, b] = 1.0, -1.0
+        ind[b], res[b] = lk, rk
+    src = np.zeros((n, 2))
+    for k, node in enumerate(net.ports):
+        src[node, k] -= areas[k]  # an extension draws a_i e_dot out of the circuit
+    dyn = caps > 0
+    alg = ~dyn
+    # Algebraic nodes: 0 = -G_aa p_a - G_ad p_d - E_a q  =>  p_a = X_d p_d + X_q q.
+    if np.any(alg):
+        gaa = g[np.ix_(alg, alg)]
+        x_d = -np.linalg.solve(gaa, g[np.ix_(alg, dyn)])
+        x_q = -np.linalg.solve(gaa, inc[alg])
+    else:
+        x_d = np.zeros((0, dyn.sum()))
+        x_q = np.zeros((0, nb))
+    # Node pressures in terms of the states [p_d, q]: p = P_d p_d + P_q q.
+    nd = int(dyn.sum())
+    p_of_d = np.zeros((n, nd))
+    p_of_q = np.zeros((n, nb))
+    p_of_d[np.where(dyn)[0], np.arange(nd)] = 1.0
+    p_of_d[alg] = x_d
+    p_of_q[alg] = x_q
+    cinv = 1 / caps[dyn]
+    a11 = -cinv[:, None] * (g[dyn] @ p_of_d)
+    a12 = -cinv[:, None] * (g[dyn] @ p_of_q + inc[dyn])
+    a21 = (inc.T @ p_of_d) / ind[:, None]
+    a22 = (inc.T @ p_of_q - np.diag(res)) / ind[:, None]
+    a = np.block([[a11, a12], [a21, a22]])
+    b = np.vstack([cinv[:, None] * src[dyn], np.zeros((nb, 2))])
+    ports = np.array(net.ports)
+    c = np.hstack([p_of_d[ports], p_of_q[ports]])
+    return a, b, c, nd, nb
+
+
+def _eliminate_invariant(a, b, c, caps_dyn, nd):
+    """Remove the circuit's volume invariant, one state.
+
+    A closed circuit conserves fluid: sum_n C_n p_n = -(volume drawn) =
+    -sum_i a_i e_i.  Integrating the rates e_dot in the block (as a pressure
+    state) and in the mechanics (as positions) would give the assembled car a
+    redundant, uncontrollable pole at s = 0.  Instead the largest capacitance
+    node (an accumulator) is expressed through the constraint, and the block
+    also takes the extensions e:  p_k = -(sum_{n != k} C_n p_n + a^T e) / C_k.
+
+    Returns (A, [B_e, B_edot], C, D_e, kept) for the reduced state.
+    """
+    k = int(np.argmax(caps_dyn))
+    n = a.shape[0]
+    keep = np.array([i for i in range(n) if i != k])
+    w = np.zeros(n)
+    w[:nd] = caps_dyn
+    # volume drawn per unit e at the two ports: the input matrix of p_k times C_k
+    drawn = -b[:nd].T @ caps_dyn          # (2,) = a_i (ports)
+    # x_k = r^T x_r + s^T e   with r = -w_r / C_k, s = -drawn / C_k
+    r = -w[keep] / caps_dyn[k]
+    s_e = -drawn / caps_dyn[k]
+    a_r = a[np.ix_(keep, keep)] + np.outer(a[keep, k], r)
+    b_e = np.outer(a[keep, k], s_e)
+    b_edot = b[keep]
+    c_r = c[:, keep] + np.outer(c[:, k], r)
+    d_e = np.outer(c[:, k], s_e)
+    return a_r, b_e, b_edot, c_r, d_e, keep
+
+
+def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
+              segments: int = DEFAULT_SEGMENTS, name: str = "his") -> control.StateSpace:
+    """All circuits of the HIS as one passive LTI block.
+
+    ::
+
+        e_l, e_r        -->  +-----------+ -->  F_l, F_r             (N)
+        edot_l, edot_r  -->  | circuits  | -->  p_<side>_<chamber>   (Pa)
+         (m, m/s)            +-----------+
+
+    Inputs are the strut extensions and their rates; outputs the strut forces
+    on the body (A_p p_lower - A_a p_upper per side) and every chamber
+    pressure (dynamic part, about the mean).  Each closed circuit's volume
+    conservation is used to drop one pressure state, which is why the
+    extensions enter too (the quasi-static pressure a^T e / C); both come
+    from mechanical states, so the loop with the mechanics has no algebraic
+    part.
+
+    Parameters
+    ----------
+    hyd : Hydraulics
+    branches : int
+        Radial-mode branches per pipe (see :func:`pipe_branches`).
+    segments : int
+        Pi-sections per pipe.
+    name : str
+        System name for ``control.interconnect``.
+
+    Returns
+    -------
+    control.StateSpace
+        States scaled: pressures in MPa, flows in units of 1e-4 m^3/s.
+    """
+    return his_parts(hyd, branches, segments, name)[0]
+
+
+def his_parts(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
+              segments: int = DEFAULT_SEGMENTS, name: str = "his"):
+    """:func:`his_block` and, per flow state, its inertance.
+
+    Returns
+    -------
+    sys : control.StateSpace
+    inertance : dict
+        {state label: L [kg/m^4]} for the branch-flow states; the fluid kinetic
+        energy of a state x is L (x * FLOW_UNIT)^2 / 2.
+    """
+    side_index = {"left": 0, "right": 1}
+    blocks, state_names, scale, p_names = [], [], [], []
+    inertance = {}
+    for circuit in hyd.circuits:
+        net = circuit_network(circuit, hyd, branches, segments)
+        areas = port_areas(circuit, hyd)
+        a, b, c, nd, nb = _network_matrices(net, areas)
+        caps_dyn = np.array(net.caps)[np.array(net.caps) > 0]
+        a_r, b_e, b_edot, c_r, d_e, keep = _eliminate_invariant(a, b, c, caps_dyn, nd)
+        # Port k belongs to side(k): map the two port inputs onto (left, right).
+        to_side = np.zeros((2, 2))
+        for k, port in enumerate(circuit.ports):
+            to_side[k, side_index[port.side]] = 1.0
+        force = np.zeros((2, 2))   # F_side = sum over ports a_k p_k
+        for k, port in enumerate(circuit.ports):
+            force[side_index[port.side], k] = areas[k]
+        names = [f"{circuit.name}_p{i}" for i in range(nd)] + \
+                [f"{circuit.name}_q{i}" for i in range(nb)]
+        units = [PRESSURE_UNIT] * nd + [FLOW_UNIT] * nb
+        blocks.append((a_r, b_e @ to_side, b_edot @ to_side, c_r, d_e @ to_side, force))
+        state_names += [names[i] for i in keep]
+        for b, (_, _, lk, _) in enumerate(net.banks):
+            inertance[f"{circuit.name}_q{b}"] = lk
+        scale += [units[i] for i in keep]
+        p_names += [f"p_{p.side}_{p.chamber}" for p in circuit.ports]
+    n = sum(blk[0].shape[0] for blk in blocks)
+    n_out = 2 + len(p_names)
+    a_all = np.zeros((n, n))
+    b_all = np.zeros((n, 4))
+    c_all = np.zeros((n_out, n))
+    d_all = np.zeros((n_out, 4))
+    at = 0
+    for ci, (a_r, b_e, b_edot, c_r, d_e, force) in enumerate(blocks):
+        m = a_r.shape[0]
+        sl = slice(at, at + m)
+        a_all[sl, sl] = a_r
+        b_all[sl, :2], b_all[sl, 2:] = b_e, b_edot
+        rows = slice(2 + 2 * ci, 4 + 2 * ci)
+        c_all[rows, sl], d_all[rows, :2] = c_r, d_e
+        c_all[:2, sl] += force @ c_r
+        d_all[:2, :2] += force @ d_e
+        at += m
+    scale = np.array(scale)
+    # x_scaled = x / scale: A' = S^-1 A S, B' = S^-1 B, C' = C S.
+    a_s = a_all * scale[None, :] / scale[:, None]
+    b_s = b_all / scale[:, None]
+    c_s = c_all * scale[None, :]
+    outputs = ["F_l", "F_r"] + p_names
+    sys = control.ss(a_s, b_s, c_s, d_all, inputs=["e_l", "e_r", "edot_l", "edot_r"],
+                     outputs=outputs, states=state_names, name=name)
+    return sys, inertance
