@@ -86,3 +86,120 @@ def save(fig, path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+#: Default input/output pairs of :func:`plot_bode_overlay`.
+BODE_PAIRS = (("xi_l", "y_wl"), ("xi_l", "y_wr"), ("xi_l", "y"), ("xi_l", "theta"))
+
+
+def _siso(sys, inp: str, out: str):
+    import control
+    from .errors import ParameterError
+    try:
+        i, o = sys.input_labels.index(inp), sys.output_labels.index(out)
+    except ValueError:
+        raise ParameterError("pair", (inp, out), f"must name an input of {sys.input_labels} "
+                             f"and an output of {sys.output_labels}") from None
+    return control.ss(sys.A, np.asarray(sys.B)[:, [i]], np.asarray(sys.C)[[o]],
+                      np.asarray(sys.D)[[o]][:, [i]], name=f"{sys.name}: {inp}->{out}")
+
+
+def plot_bode_overlay(freqs_hz, systems: dict, exact: dict, pairs=BODE_PAIRS):
+    """Bode overlay of the LTI models and the exact FRFs (``control.bode_plot``).
+
+    Parameters
+    ----------
+    freqs_hz : array_like
+        Frequencies [Hz] of the exact FRFs (> 0).
+    systems : dict
+        {vehicle name: LTI system from :func:`hisride.lti`}.
+    exact : dict
+        {vehicle name: :func:`hisride.vehicle.named_frf` of the exact model}.
+    pairs : sequence of (input, output)
+        Road input ``xi_l``/``xi_r`` and an output that does not depend on
+        the road velocity (not the tyre forces).
+
+    Returns
+    -------
+    fig, axes : Figure and (2, len(pairs)) array of Axes (magnitude, phase)
+    """
+    import control
+    plt = _pyplot()
+    f = np.asarray(freqs_hz, dtype=float)
+    omega = 2 * np.pi * f
+    fig, axes = plt.subplots(2, len(pairs), figsize=(4.2 * len(pairs), 6.5), sharex=True,
+                             squeeze=False, constrained_layout=True)
+    for k, (inp, out) in enumerate(pairs):
+        col = ("xi_l", "xi_r").index(inp) if inp in ("xi_l", "xi_r") else None
+        if col is None:
+            from .errors import ParameterError
+            raise ParameterError("pair input", inp, "must be 'xi_l' or 'xi_r'")
+        data, labels, fmts = [], [], []
+        for name, sys in systems.items():
+            st = style(name)
+            data.append(_siso(sys, inp, out))
+            labels.append(f"{st['label']} LTI ({sys.nstates} states)")
+            data.append(control.frd(exact[name][out][:, col], omega))
+            labels.append(f"{st['label']} exact")
+        control.bode_plot(data, omega, ax=axes[:, [k]], label=labels, Hz=True, dB=False,
+                          title=f"{out} / {inp}", legend_loc=False)
+        # exact: thick faint line below; LTI: thin dashed on top
+        for ax in axes[:, k]:
+            lines = ax.get_lines()
+            for j, line in enumerate(lines[:len(data)]):
+                name = list(systems)[j // 2]
+                line.set_color(style(name).get("color", "k"))
+                if j % 2:
+                    line.set(lw=4, alpha=0.35, ls="-", zorder=1)
+                else:
+                    line.set(lw=1.2, ls="--", zorder=3)
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("Exact impedance model (thick) vs rational LTI model (dashed)")
+    return fig, axes
+
+
+def plot_pole_map(systems: dict, modes: dict | None = None, fmax_hz: float = 30.0):
+    """Pole map of LTI models, zoomed to the poles with |s| <= 1.5 * 2 pi fmax_hz.
+
+    Parameters
+    ----------
+    systems : dict
+        {vehicle name: LTI system}.
+    modes : dict, optional
+        {vehicle name: :class:`hisride.Modes`} whose structural poles are
+        marked and labelled.
+    fmax_hz : float
+        Upper limit of the imaginary axis [Hz].
+
+    Returns
+    -------
+    fig, ax
+    """
+    import control
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    wmax = 2 * np.pi * fmax_hz
+    shown = []
+    for name, sys in systems.items():
+        p = control.poles(sys)
+        p = p[np.abs(p) <= 1.5 * wmax]
+        shown.append(p)
+        st = style(name)
+        ax.plot(p.real, p.imag / (2 * np.pi), "x", color=st.get("color"), label=st["label"],
+                ms=7, mew=1.5)
+    for name, m in (modes or {}).items():
+        for mode in m:
+            ax.annotate(f"{mode.label}", (mode.pole.real, mode.pole.imag / (2 * np.pi)),
+                        fontsize=7, xytext=(4, 4), textcoords="offset points",
+                        color=style(name).get("color"))
+    reals = np.concatenate(shown).real if shown else np.array([-1.0])
+    ax.set_xlim(1.15 * min(reals.min(), -1.0), 0.05 * abs(reals.min()) + 0.5)
+    ax.set_ylim(-fmax_hz, fmax_hz)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("Re s [1/s]")
+    ax.set_ylabel("Im s / 2 pi [Hz]")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title("Poles of the LTI models")
+    return fig, ax

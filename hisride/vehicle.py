@@ -21,7 +21,8 @@ from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_st
 from .params import Vehicle
 
 __all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "check_freqs_hz",
-           "dynamic_stiffness", "road_forcing", "frf", "output_frf", "outputs_from_frf"]
+           "dynamic_stiffness", "road_forcing", "frf", "output_frf", "outputs_from_frf",
+           "named_frf"]
 
 INPUTS = ("left", "right")
 #: Rows of :func:`output_frf`: body bounce [m/s^2] and roll [rad/s^2]
@@ -148,3 +149,22 @@ def output_frf(v: Vehicle, freqs_hz, method: str = "exact", paper: bool = False)
     else:
         raise ParameterError("method", method, "must be 'exact' or 'ss'")
     return h[:, list(PAPER_OUTPUTS)] if paper else h
+
+
+def named_frf(v: Vehicle, freqs_hz, method: str = "exact") -> dict:
+    """All FRFs by signal name: {name: ndarray (n_freq, 2)} per unit road input.
+
+    Names are the DOFs (y_wl, y_wr, y, theta) and :data:`OUTPUTS`; the
+    last axis is the road input (left, right).
+    """
+    if method == "exact":
+        s, t = _exact_frf(v, freqs_hz)
+        h = outputs_from_frf(v, s, t)
+    elif method == "ss":
+        from .statespace import lti_frf
+        t, h = lti_frf(v, freqs_hz)
+    else:
+        raise ParameterError("method", method, "must be 'exact' or 'ss'")
+    out = {d: t[:, i] for i, d in enumerate(DOFS)}
+    out.update({o: h[:, i] for i, o in enumerate(OUTPUTS)})
+    return out

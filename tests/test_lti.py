@@ -1,0 +1,263 @@
+"""The rational LTI models against the exact impedance model."""
+import dataclasses
+import json
+
+import control
+import numpy as np
+import pytest
+
+import hisride
+from hisride.accuracy import accuracy, entry_errors
+from hisride.hydraulics.network import port_areas, volume_stiffness
+from hisride.hydraulics.rational import his_block, pipe_branches
+from hisride.mechanics import MECH_OUTPUTS, mechanical_block
+from hisride.modes import lti_modes
+from hisride.statespace import ROAD_INPUTS, freqresp, lti_frf
+from variants import asymmetric, long_thin
+
+
+@pytest.fixture(scope="module")
+def variants(car):
+    return {"canonical": car, "long_thin": long_thin(car), "asymmetric": asymmetric(car)}
+
+
+@pytest.mark.parametrize("name", ["canonical", "long_thin", "asymmetric"])
+def test_default_order_meets_1_percent_and_1_degree(variants, name):
+    acc = accuracy(variants[name], (0.0, 20.0))
+    assert acc.max_mag <= 0.01, acc.max_mag
+    assert acc.max_phase_deg <= 1.0, acc.max_phase_deg
+
+
+@pytest.mark.parametrize("name,at_least", [("canonical", 0.08), ("long_thin", 0.5)])
+def test_naive_lumped_poiseuille_model_misses(variants, name, at_least):
+    """One lumped segment per pipe with the steady Poiseuille resistance: the
+    bound is not trivially met, the frequency-dependent friction matters."""
+    v = variants[name]
+    h = v.hydraulics
+    circuits = tuple(dataclasses.replace(c, elements=tuple(
+        dataclasses.replace(e, friction="linear") if isinstance(e, hisride.Pipe) else e
+        for e in c.elements)) for c in h.circuits)
+    naive = hisride.lti(dataclasses.replace(v, hydraulics=dataclasses.replace(h, circuits=circuits)))
+    acc = accuracy(v, (0.0, 20.0), sys=naive)
+    assert acc.max_mag >= at_least
+
+
+def test_error_decreases_with_order(car):
+    errs = [accuracy(car, (0, 20), n_freq=801, branches=k).max_mag for k in (0, 1, 2, 3, 4)]
+    assert all(b < a for a, b in zip(errs, errs[1:])), errs
+
+
+def test_pipe_branches_keep_dc_resistance_and_inertance(car):
+    fluid = car.hydraulics.fluid
+    pipe = car.hydraulics.circuits[0].elements[1]
+    for k in (0, 1, 3, 8):
+        ind, res = pipe_branches(pipe, fluid, k)
+        g = 1 / ind
+        a = res / ind
+        assert np.all(ind > 0) and np.all(res > 0)
+        r_dc = 128 * fluid.dynamic_viscosity / (np.pi * pipe.diameter ** 4)
+        assert 1 / np.sum(g / a) == pytest.approx(r_dc, rel=1e-12)
+        assert np.sum(g / a ** 2) * r_dc ** 2 == pytest.approx(4 / 3 * fluid.density / pipe.area,
+                                                               rel=1e-10)
+
+
+def test_all_branches_reproduce_the_exact_friction_factor(car):
+    """The modal expansion converges to -J0/J2 as branches grow."""
+    from hisride.hydraulics.elements import pipe_friction_factor
+    fluid = car.hydraulics.fluid
+    pipe = car.hydraulics.circuits[0].elements[1]
+    s = 2j * np.pi * np.linspace(0.1, 20, 50)
+    ind, res = pipe_branches(pipe, fluid, 60)
+    zs = 1 / np.sum(1 / (s[:, None] * ind + res), axis=1)
+    exact = s * fluid.density / pipe.area * pipe_friction_factor(pipe, fluid, s)
+    np.testing.assert_allclose(zs, exact, rtol=2e-4)
+
+
+@pytest.mark.parametrize("name", ["canonical", "asymmetric"])
+def test_lti_poles_match_exact_roots(variants, name):
+    v = variants[name]
+    exact = hisride.exact_modes(v)
+    ss = lti_modes(v)
+    for a, e in zip(ss, exact):
+        assert a.label == e.label
+        assert abs(a.f_hz - e.f_hz) <= 0.005 * e.f_hz
+        assert abs(a.zeta - e.zeta) <= 0.02 * e.zeta
+    assert all(m.label == "hydraulic" for m in ss.extra)
+    assert len(ss.extra) > 0
+
+
+def test_long_thin_body_modes_match(variants):
+    """On 2.5 m x 10 mm lines the fluid columns stiffen the wheels: the hop
+    modes move above 150 Hz, outside the band the model is fitted for; the
+    body modes must still match."""
+    v = variants["long_thin"]
+    exact, ss = hisride.exact_modes(v), lti_modes(v)
+    assert exact.hop_bounce.f_hz > 100
+    for label in ("bounce", "roll"):
+        assert abs(ss[label].f_hz - exact[label].f_hz) <= 0.005 * exact[label].f_hz
+        assert abs(ss[label].zeta - exact[label].zeta) <= 0.02 * exact[label].zeta
+
+
+def test_exact_search_started_from_lti_poles(car, fleet):
+    starts = {m.label: m.pole for m in lti_modes(car)}
+    again = hisride.exact_modes(car, starts=starts)
+    for a, e in zip(again, fleet.modes):
+        assert abs(a.pole - e.pole) < 1e-9 * abs(e.pole)
+
+
+def test_no_algebraic_loop(car):
+    mech = mechanical_block(car)
+    his = his_block(car.hydraulics)
+    fed = [mech.output_labels.index(s) for s in ("e_l", "e_r", "edot_l", "edot_r")]
+    forces = [mech.input_labels.index(s) for s in ("F_l", "F_r")]
+    assert np.all(np.asarray(mech.D)[np.ix_(fed, forces)] == 0)
+    rates = [his.input_labels.index(s) for s in ("edot_l", "edot_r")]
+    assert np.all(np.asarray(his.D)[:, rates] == 0)
+
+
+def test_static_gain_equals_exact_quasi_static_limit(car):
+    sys = hisride.lti(car)
+    g0 = control.dcgain(sys)
+    out = sys.output_labels
+    t0 = hisride.frf(car, [0.0])[0]
+    for i, dof in enumerate(("y_wl", "y_wr", "y", "theta")):
+        np.testing.assert_allclose(g0[out.index(dof), :2], t0[i], atol=1e-9)
+    # common input lifts everything by the input, opposite input rolls by 1/b
+    b = car.body.half_spacing
+    np.testing.assert_allclose(g0[[out.index(d) for d in ("y", "theta")], :2] @ [1, -1],
+                               [0, 1 / b], atol=1e-9)
+
+
+def test_hydraulic_block_is_stable_and_passive(car):
+    his = his_block(car.hydraulics)
+    assert np.all(control.poles(his).real < 0)
+    w = 2 * np.pi * np.logspace(-2, 3, 300)
+    g = freqresp(his, w)
+    f_rows = [his.output_labels.index(s) for s in ("F_l", "F_r")]
+    g_e = g[:, f_rows][:, :, :2]
+    g_edot = g[:, f_rows][:, :, 2:]
+    # F = -Z(jw) edot with e = edot / (jw): Z must be positive real
+    z = -(g_edot + g_e / (1j * w[:, None, None]))
+    herm = 0.5 * (z + np.conj(np.swapaxes(z, 1, 2)))
+    eig = np.linalg.eigvalsh(herm)
+    assert np.all(eig >= -1e-9 * np.abs(eig).max(axis=1, keepdims=True))
+
+
+@pytest.mark.parametrize("branches,bound", [(3, 0.015), (6, 0.002)])
+def test_hydraulic_block_matches_exact_strut_stiffness(car, branches, bound):
+    """F = -K_strut(s) e from the block alone vs the exact circuits.  The block
+    alone is 1.3 % off at the default order (the car's FRFs, 0.7 %: the tyres and
+    springs share the load) and converges to 0.1 % by 6 branches, where the
+    single Pi-section per pipe starts to dominate."""
+    h = car.hydraulics
+    his = his_block(h, branches)
+    f = np.linspace(0.05, 20, 400)
+    s = 2j * np.pi * f
+    g = freqresp(his, 2 * np.pi * f)[:, :2]
+    k_lti = -(g[:, :, :2] + s[:, None, None] * g[:, :, 2:])
+    k_exact = np.zeros((f.size, 2, 2), complex)
+    for c in h.circuits:
+        a = port_areas(c, h)
+        sides = [("left", "right").index(p.side) for p in c.ports]
+        kv = volume_stiffness(c, h, s)
+        for i in range(2):
+            for j in range(2):
+                k_exact[:, sides[i], sides[j]] += a[i] * kv[:, i, j] * a[j]
+    mag, phase = entry_errors(k_lti, k_exact)
+    assert mag.max() < bound and phase.max() < 100 * bound
+
+
+def test_named_signals_survive_the_assembly(car):
+    sys = hisride.lti(car)
+    assert sys.input_labels == list(ROAD_INPUTS)
+    assert sys.output_labels[:len(MECH_OUTPUTS)] == list(MECH_OUTPUTS)
+    assert {"p_left_lower", "p_left_upper", "p_right_lower", "p_right_upper"} <= set(sys.output_labels)
+    assert any(lbl.startswith("his_") for lbl in sys.state_labels)
+    table = sys.connection_table
+    assert callable(table)
+    conv = hisride.lti(car.conventional(20e3, 1500.0))
+    assert conv.nstates == 8 and conv.input_labels == list(ROAD_INPUTS)
+
+
+def test_connection_table_names_both_blocks(car, capsys):
+    hisride.lti(car).connection_table(show_names=True)
+    rows = {line.split("|")[0].strip(): [c.strip() for c in line.split("|")[1:]]
+            for line in capsys.readouterr().out.splitlines() if "|" in line}
+    assert rows["F_l"] == ["his", "mech"]
+    assert rows["edot_l"][0] == "mech" and "his" in rows["edot_l"][1]
+    assert rows["xi_l"] == ["input", "mech"]
+
+
+def test_freqresp_equals_python_control(car):
+    sys = hisride.lti(car)
+    w = 2 * np.pi * np.array([0.3, 1.1, 7.0, 19.0])
+    ours = freqresp(sys, w)
+    ref = np.moveaxis(control.frequency_response(sys, w, squeeze=False).complex, -1, 0)
+    np.testing.assert_allclose(ours, ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max())
+
+
+def test_frf_method_ss_has_the_exact_layout(car):
+    f = np.linspace(0, 20, 101)
+    t_ss, t_ex = hisride.frf(car, f, method="ss"), hisride.frf(car, f)
+    assert t_ss.shape == t_ex.shape == (101, 4, 2)
+    h_ss, h_ex = hisride.output_frf(car, f, method="ss"), hisride.output_frf(car, f)
+    assert h_ss.shape == h_ex.shape
+    mag, _ = entry_errors(h_ss, h_ex)
+    assert mag.max() < 0.01
+    # the tyre force needs the road-velocity input: without it the error is large
+    sys = hisride.lti(car)
+    t, h = lti_frf(car, f, sys)
+    np.testing.assert_allclose(h, h_ss)
+
+
+def test_time_simulation_agrees_with_the_exact_frf(car):
+    """forced_response of the LTI model, steady sine at 3 Hz under the left
+    wheel, vs the exact FRF: amplitude and phase of the body roll."""
+    sys = hisride.lti(car)
+    f0 = 3.0
+    t = np.arange(0, 8.0, 1e-3)
+    u = np.zeros((4, t.size))
+    u[0] = 0.01 * np.sin(2 * np.pi * f0 * t)
+    u[2] = 0.01 * 2 * np.pi * f0 * np.cos(2 * np.pi * f0 * t)
+    resp = control.forced_response(sys, t, u)
+    late = t >= 5.0  # transients (slowest pole ~1.3 1/s) decayed by e^-6
+    basis = np.exp(-2j * np.pi * f0 * t[late])
+    expected = -1j * hisride.frf(car, [f0])[0, 3, 0] * 0.01  # sin = cos delayed by 90 deg
+    got = 2 * np.mean(resp.outputs[sys.output_labels.index("theta")][late] * basis)
+    assert abs(got - expected) <= 0.01 * abs(expected)
+
+
+def test_cli_check_and_ss_modes(capsys):
+    from hisride.cli import main
+    assert main(["check", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["band_hz"] == [0.0, 20.0]
+    assert data["max_rel_err_mag"] <= 0.01 and data["max_err_phase_deg"] <= 1.0
+    assert set(data["n_states"]) == {"his", "equivalent_bounce", "equivalent_roll"}
+    assert set(data["modes_ss_vs_exact"]) == {"bounce", "roll", "hop_bounce", "hop_roll"}
+    assert set(data["modes_ss_vs_exact"]["roll"]) == {"f_rel_err", "zeta_rel_err"}
+    assert main(["check", "--branches", "0"]) == 1
+    capsys.readouterr()
+    assert main(["modes", "--method", "ss", "--json"]) == 0
+    ss = json.loads(capsys.readouterr().out)
+    assert main(["modes", "--json"]) == 0
+    ex = json.loads(capsys.readouterr().out)
+    assert ss.keys() == ex.keys()
+    for k in ss:
+        assert ss[k].keys() == ex[k].keys()
+
+
+def test_bode_overlay_and_pole_map(fleet, tmp_path):
+    from hisride.plots import plot_bode_overlay, plot_pole_map, save
+    from hisride.vehicle import named_frf
+    f = np.logspace(-1, 1.5, 60)
+    systems = {n: hisride.lti(v) for n, v in fleet.vehicles.items()}
+    exact = {n: named_frf(v, f) for n, v in fleet.vehicles.items()}
+    fig, axes = plot_bode_overlay(f, systems, exact)
+    assert axes.shape == (2, 4)
+    assert len(axes[0, 0].get_lines()) >= 6
+    assert save(fig, tmp_path / "bode.png").stat().st_size > 10_000
+    fig, ax = plot_pole_map(systems, {"his": fleet.modes})
+    assert save(fig, tmp_path / "poles.png").stat().st_size > 5_000
+    with pytest.raises(hisride.ParameterError):
+        plot_bode_overlay(f, systems, exact, pairs=[("xi_l", "nonexistent")])
