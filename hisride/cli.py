@@ -183,8 +183,16 @@ def _cmd_report(args) -> int:
     print(modal_table(fl))
     freqs = np.linspace(0.0, 20.0, 801)
     fig, _ = plot_displacement_frf(freqs, {n: frf(v, freqs) for n, v in fl.vehicles.items()})
-    path = save(fig, out / "figure2_frf.png")
-    print(f"wrote {path}")
+    print(f"wrote {save(fig, out / 'figure2_frf.png')}")
+    from .plots import plot_bode_overlay, plot_pole_map
+    from .statespace import lti
+    from .vehicle import named_frf
+    systems = {n: lti(v) for n, v in fl.vehicles.items()}
+    fb = np.logspace(-1, np.log10(50.0), 400)
+    fig, _ = plot_bode_overlay(fb, systems, {n: named_frf(v, fb) for n, v in fl.vehicles.items()})
+    print(f"wrote {save(fig, out / 'bode_exact_vs_lti.png')}")
+    fig, _ = plot_pole_map(systems, {"his": fl.modes})
+    print(f"wrote {save(fig, out / 'pole_map.png')}")
     return 0
 
 
