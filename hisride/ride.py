@@ -1,0 +1,371 @@
+"""Ride under a random road: response PSDs and RMS by two independent methods.
+
+* **Quadrature** (exact model): the one-sided response PSDs of eq. (2),
+  S_R = H^* S_xi H^T, integrated over the band by vectorised adaptive
+  Gauss-Kronrod (7/15) quadrature to a relative error of 1e-5.
+* **H2** (LTI model): road shaping filters (:func:`hisride.road.road_block`),
+  the vehicle's LTI model and the ISO 2631-1 weightings assembled with
+  ``control.interconnect`` and driven by two unit-intensity white noises;
+  the mean squares are the diagonal of C P C^T with P the controllability
+  Gramian from one Lyapunov solve, restricted to the band by Gawronski's
+  frequency-limited Gramian.
+
+Both give the RMS of the same band-limited signals; the H2 result inherits the
+shaping filters' fit error (hundredths of a dB) and the LTI model's (< 1 %).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy import linalg
+
+from .errors import ModelError, ParameterError
+from .iso2631 import weighting_abs, weighting_block
+from .params import Vehicle
+from .road import Road, _check_speed, road_block, spectral_matrix
+from .statespace import lti
+from .vehicle import OUTPUTS, check_freqs_hz, output_frf
+
+__all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "rms_h2",
+           "band_gramian", "adaptive_quad", "RideRMS", "rms_table"]
+
+#: Signals whose RMS hisride reports (SI: m/s^2, rad/s^2, N, m).
+RMS_KEYS = ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
+            "deflection_left", "deflection_right", "bounce_acc", "roll_acc")
+_WEIGHTED = {"bounce_acc_wk": ("bounce_acc", "Wk"), "roll_acc_we": ("roll_acc", "We")}
+
+
+def _band(band_hz) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in band_hz)
+    except (TypeError, ValueError):
+        raise ParameterError("band_hz", band_hz, "must be two numbers (low, high) [Hz]") from None
+    if not (0 <= lo < hi) or math.isnan(hi):
+        raise ParameterError("band_hz", band_hz, "must satisfy 0 <= low < high [Hz] (inf allowed)")
+    return lo, hi
+
+
+def response_psd(v: Vehicle, road: Road, speed: float, freqs_hz, method: str = "exact") -> dict:
+    """One-sided response PSDs (eq. 2) of every signal in :data:`RMS_KEYS`.
+
+    Parameters
+    ----------
+    v : Vehicle
+    road : Road
+    speed : float
+        [m/s]
+    freqs_hz : array_like
+        Frequencies [Hz] (> 0 where the road PSD is finite).
+    method : {"exact", "ss"}
+        FRFs from the exact or the LTI model.
+
+    Returns
+    -------
+    dict
+        {name: ndarray (n,)} in unit^2/Hz: (m/s^2)^2/Hz, (rad/s^2)^2/Hz, N^2/Hz, m^2/Hz.
+    """
+    f = check_freqs_hz(freqs_hz)
+    h = output_frf(v, f, method=method)                      # (n, 6, 2)
+    s_xi = spectral_matrix(road, f, speed, v.body.track_width)
+    s_r = np.einsum("nij,njk,nik->ni", np.conj(h), s_xi, h).real
+    out = {name: s_r[:, i] for i, name in enumerate(OUTPUTS)}
+    for key, (src, wname) in _WEIGHTED.items():
+        out[key] = out[src] * weighting_abs(wname, f) ** 2
+    return {k: out[k] for k in RMS_KEYS}
+
+
+# Gauss-Kronrod 7/15 on [-1, 1] (QUADPACK's qk15).
+_XGK = np.array([0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+                 0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+                 0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+                 0.207784955007898467600689403773245, 0.0])
+_WGK = np.array([0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+                 0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+                 0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+                 0.204432940075298892414161999234649, 0.209482141084727828012999174891714])
+_WG = np.array([0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+                0.381830050505118944950369775488975, 0.417959183673469387755102040816327])
+_NODES = np.concatenate([-_XGK[:-1], _XGK[::-1]])
+_W15 = np.concatenate([_WGK[:-1], _WGK[::-1]])
+_W7 = np.zeros(15)
+_W7[1:7:2] = _WG[:3]
+_W7[7] = _WG[3]
+_W7[9:15:2] = _WG[2::-1]
+
+
+def adaptive_quad(func, a: float, b: float, rtol: float = 1e-5, breakpoints=(),
+                  max_intervals: int = 4000):
+    """Vectorised adaptive Gauss-Kronrod (7/15) quadrature of a vector integrand.
+
+    All nodes of all open intervals go to ``func`` in one call per sweep;
+    intervals are bisected until the summed |K15 - G7| estimates are at most
+    ``rtol`` times |integral| for every component.
+
+    Parameters
+    ----------
+    func : callable
+        func(x) for x of shape (n,) returns an array (n, m).
+    a, b : float
+        Finite limits.
+    rtol : float
+        Relative tolerance per component.
+    breakpoints : sequence of float
+        Points inside (a, b) where the integrand has features (resonances).
+
+    Returns
+    -------
+    value, error : ndarray (m,)
+    """
+    edges = np.unique(np.concatenate([[a, b], [p for p in breakpoints if a < p < b]]))
+    lo, hi = edges[:-1], edges[1:]
+    done_val, done_err = 0.0, 0.0
+    for _ in range(60):
+        mid, half = (lo + hi) / 2, (hi - lo) / 2
+        x = (mid[:, None] + half[:, None] * _NODES[None, :]).ravel()
+        fx = np.asarray(func(x)).reshape(lo.size, 15, -1)
+        k15 = half[:, None] * np.einsum("j,ijm->im", _W15, fx)
+        g7 = half[:, None] * np.einsum("j,ijm->im", _W7, fx)
+        err = np.abs(k15 - g7)
+        total = done_val + k15.sum(axis=0)
+        total_err = done_err + err.sum(axis=0)
+        scale = np.maximum(np.abs(total), np.finfo(float).tiny)
+        if np.all(total_err <= rtol * scale):
+            return total, total_err
+        # keep intervals whose error is well inside their share of the budget
+        share = rtol * scale / (lo.size + 1)
+        bad = np.any(err > 0.5 * share, axis=1)
+        done_val = done_val + k15[~bad].sum(axis=0)
+        done_err = done_err + err[~bad].sum(axis=0)
+        if lo.size + bad.sum() > max_intervals:
+            break
+        m = mid[bad]
+        lo, hi = np.concatenate([lo[bad], m]), np.concatenate([m, hi[bad]])
+        if lo.size == 0:
+            return total, total_err
+    raise ModelError(f"adaptive quadrature did not reach rtol = {rtol:g} "
+                     f"(estimated relative error {np.max(total_err / scale):.2e})")
+
+
+def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
+                   rtol: float = 1e-5, method: str = "exact", resonances=None) -> dict:
+    """RMS of every signal in :data:`RMS_KEYS` by quadrature of the response PSDs.
+
+    Parameters
+    ----------
+    v : Vehicle
+    road : Road
+    speed : float
+        [m/s]
+    band_hz : (float, float)
+        Integration band [Hz], finite (default the paper's 0-20 Hz).
+    rtol : float
+        Relative tolerance on each mean square (1e-5: the RMS to 5e-6).
+    method : {"exact", "ss"}
+        FRFs from the exact (default) or the LTI model.
+    resonances : sequence of float, optional
+        Frequencies [Hz] to use as breakpoints (e.g. the modal frequencies).
+
+    Returns
+    -------
+    dict
+        {name: RMS} in m/s^2, rad/s^2, N, m.
+    """
+    lo, hi = _band(band_hz)
+    if not math.isfinite(hi):
+        raise ParameterError("band_hz", band_hz, "must be finite for quadrature")
+    _check_speed(speed)
+
+    def integrand(f):
+        psd = response_psd(v, road, speed, f, method=method)
+        return np.column_stack([psd[k] for k in RMS_KEYS])
+
+    bps = list(resonances or []) + list(np.linspace(lo, hi, 9)[1:-1])
+    ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps)
+    return {k: float(math.sqrt(max(m, 0.0))) for k, m in zip(RMS_KEYS, ms)}
+
+
+def ride_system(v: Vehicle, road: Road, speed: float, sys=None, **road_fit) -> control.StateSpace:
+    """Road filters, vehicle LTI and ISO 2631-1 weightings in one LTI system.
+
+    ::
+
+        w_in, w_anti --> [road] --xi, xidot--> [vehicle] --bounce_acc--> [Wk] --> bounce_acc_wk
+                                                          --roll_acc----> [We] --> roll_acc_we
+                                                          --> tyre forces, deflections, accelerations
+
+    Parameters
+    ----------
+    v : Vehicle
+    road : Road
+    speed : float
+        [m/s]
+    sys : control.StateSpace, optional
+        The vehicle's :func:`hisride.lti` model (built if omitted).
+    **road_fit
+        Passed to :func:`hisride.road.road_filters`.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``w_in``, ``w_anti`` (unit-intensity white noise), outputs
+        :data:`RMS_KEYS`.
+    """
+    vehicle = lti(v) if sys is None else sys
+    blocks = [road_block(road, v.body.track_width, speed, **road_fit), vehicle,
+              weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
+              weighting_block("We", "roll_acc", "roll_acc_we")]
+    return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
+                                inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
+                                name=f"ride_{v.name}_{speed:g}", check_unused=False)
+
+
+def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.ndarray:
+    """Controllability Gramian restricted to a band (Gawronski's frequency-limited Gramian).
+
+    P(w) = (1/2 pi) int_{-w}^{w} (j v - A)^-1 B B^T (j v - A)^-H dv
+         = S(w) P + P S(w)^H,   S(w) = (j / 2 pi) log[(A + j w)(A - j w)^-1],
+
+    with P the full Gramian (A P + P A^T + B B^T = 0); the band [w1, w2]
+    gives P(w2) - P(w1).  S is evaluated on the eigenvalues of A (principal
+    logarithm, valid for Hurwitz A).
+
+    Parameters
+    ----------
+    a, b : ndarray
+        State and input matrices (A Hurwitz).
+    band_hz : (float, float)
+        Band [Hz]; ``(0, inf)`` gives the ordinary Gramian.
+
+    Raises
+    ------
+    ModelError
+        If A is not Hurwitz (the H2 norm would be infinite).
+    """
+    lo, hi = _band(band_hz)
+    lam, vec = np.linalg.eig(a)
+    if np.max(lam.real) >= 0:
+        raise ModelError(f"system is not asymptotically stable (max Re(pole) = "
+                         f"{np.max(lam.real):.3g} 1/s): its H2 norm is infinite")
+    p = linalg.solve_continuous_lyapunov(a, -b @ b.T)
+    p = 0.5 * (p + p.T)
+    if lo == 0 and math.isinf(hi):
+        return p
+    vinv = np.linalg.inv(vec)
+
+    def s_of(w_hz):
+        if w_hz == 0:
+            return np.zeros_like(vec)
+        if math.isinf(w_hz):
+            return 0.5 * np.eye(a.shape[0])
+        w = 2 * math.pi * w_hz
+        d = (1j / (2 * math.pi)) * np.log((lam + 1j * w) / (lam - 1j * w))
+        return (vec * d) @ vinv
+
+    s = s_of(hi) - s_of(lo)
+    pb = s @ p + p @ s.conj().T
+    return 0.5 * (pb + pb.conj().T).real
+
+
+def rms_h2(system: control.StateSpace, band_hz=(0.0, 20.0)) -> dict:
+    """RMS of every output of a white-noise-driven system, from one Gramian.
+
+    Parameters
+    ----------
+    system : control.StateSpace
+        Driven by unit-intensity white noise at every input (e.g.
+        :func:`ride_system`); must be Hurwitz with D = 0.
+    band_hz : (float, float)
+        Band [Hz]; ``(0, inf)`` for the full H2 norm.
+
+    Returns
+    -------
+    dict
+        {output name: RMS}: sqrt of diag(C P_band C^T).
+
+    Raises
+    ------
+    ModelError
+        If the system is unstable or has feedthrough (infinite variance).
+    """
+    a, b, c, d = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
+    if np.any(d != 0):
+        bad = [system.output_labels[i] for i in np.where(np.any(d != 0, axis=1))[0]]
+        raise ModelError(f"outputs {bad} have feedthrough from white noise: infinite variance")
+    p = band_gramian(a, b, band_hz)
+    ms = np.einsum("ij,jk,ik->i", c, p, c)
+    if np.any(ms < -1e-9 * np.max(np.abs(ms))) or not np.all(np.isfinite(ms)):
+        raise ModelError("the band-limited Gramian is not positive semi-definite")
+    return {name: float(math.sqrt(max(m, 0.0))) for name, m in zip(system.output_labels, ms)}
+
+
+@dataclass(frozen=True)
+class RideRMS:
+    """RMS table of a study: ``values[vehicle][speed][signal]``.
+
+    Attributes
+    ----------
+    method : str
+        ``"quadrature"`` or ``"h2"``.
+    band_hz : tuple of float
+    road : Road
+    speeds : tuple of float
+        [m/s]
+    values : dict
+        {vehicle name: {speed: {signal: RMS}}} in SI units.
+    """
+
+    method: str
+    band_hz: tuple
+    road: Road
+    speeds: tuple
+    values: dict
+
+    def as_dict(self) -> dict:
+        """The JSON form of ``hisride rms --json`` (speed keys as f"{v:g}")."""
+        return {"band_hz": list(self.band_hz), "method": self.method,
+                "road": self.road.as_dict(),
+                "vehicles": {name: {f"{s:g}": dict(per[s]) for s in self.speeds}
+                             for name, per in self.values.items()}}
+
+
+def rms_table(vehicles: dict, road: Road, speeds, band_hz=(0.0, 20.0),
+              method: str = "quadrature", systems: dict | None = None,
+              resonances: dict | None = None) -> RideRMS:
+    """RMS of :data:`RMS_KEYS` for several vehicles and speeds.
+
+    Parameters
+    ----------
+    vehicles : dict
+        {name: Vehicle}.
+    road : Road
+    speeds : sequence of float
+        [m/s]
+    band_hz : (float, float)
+    method : {"quadrature", "h2"}
+    systems : dict, optional
+        {name: LTI model} to reuse (H2 only).
+    resonances : dict, optional
+        {name: [f_hz, ..]} quadrature breakpoints.
+    """
+    band = _band(band_hz)
+    speeds = tuple(_check_speed(s) for s in speeds)
+    if not speeds:
+        raise ParameterError("speeds", speeds, "must hold at least one speed [m/s]")
+    values = {}
+    for name, veh in vehicles.items():
+        per = {}
+        for s in speeds:
+            if method == "quadrature":
+                per[s] = rms_quadrature(veh, road, s, band,
+                                        resonances=(resonances or {}).get(name))
+            elif method == "h2":
+                sys = (systems or {}).get(name)
+                per[s] = rms_h2(ride_system(veh, road, s, sys=sys), band)
+            else:
+                raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
+        values[name] = per
+    return RideRMS(method, band, road, speeds, values)
