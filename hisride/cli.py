@@ -171,6 +171,60 @@ def _cmd_check(args) -> int:
     return 0 if ok else 1
 
 
+def _road(args):
+    from .road import Road
+    if args.iso_class:
+        return Road.iso8608(args.iso_class)
+    return Road(c=args.road_c, w=args.road_w, sided=args.sided)
+
+
+def _speeds(values) -> list[float]:
+    out = []
+    for text in values or ["10", "30"]:
+        for v in _floats(text, "--speed"):
+            if not (np.isfinite(v) and v > 0):
+                raise ParameterError("--speed", text, "must be a finite speed > 0 [m/s]")
+            out.append(v)
+    return out
+
+
+def _cmd_rms(args) -> int:
+    from .ride import rms_table
+    band = _band(args.band)
+    speeds = _speeds(args.speed)
+    road = _road(args)
+    fl = fleet(_vehicle(args))
+    res = {n: [m.f_hz for m in mo] for n, mo in
+           (("his", fl.modes), ("equivalent_bounce", fl.equivalent_bounce.modes),
+            ("equivalent_roll", fl.equivalent_roll.modes))}
+    table = rms_table(fl.vehicles, road, speeds, band, method=args.method, resonances=res)
+    data = table.as_dict()
+    if args.json:
+        _dump(data)
+        return 0
+    print(f"RMS over {band[0]:g}-{band[1]:g} Hz by {args.method}; road c = {road.c:g}, "
+          f"w = {road.w:g}, {road.sided}-sided")
+    keys = list(next(iter(next(iter(data["vehicles"].values())).values())))
+    print(f"{'vehicle':<18} {'V [m/s]':>7} " + " ".join(f"{k:>16}" for k in keys))
+    for name, per in data["vehicles"].items():
+        for sp, vals in per.items():
+            print(f"{name:<18} {sp:>7} " + " ".join(f"{vals[k]:16.5g}" for k in keys))
+    return 0
+
+
+def _cmd_weighting(args) -> int:
+    from .iso2631 import weighting_abs
+    freqs = check_freqs_hz(_floats(args.freqs, "--freqs"), "--freqs")
+    mags = weighting_abs(args.name, freqs)
+    if args.json:
+        _dump({"freqs_hz": freqs.tolist(), "abs": mags.tolist()})
+    else:
+        print(f"{'f [Hz]':>10} {'|' + args.name + '|':>10}")
+        for f, m in zip(freqs, mags):
+            print(f"{f:10.4g} {m:10.4f}")
+    return 0
+
+
 def _cmd_report(args) -> int:
     from pathlib import Path
     from .plots import plot_displacement_frf, save
@@ -226,6 +280,27 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp)
     sp.add_argument("--freqs", required=True, metavar="F1,F2,..", help="frequencies [Hz]")
     sp.set_defaults(func=_cmd_frf)
+
+    sp = sub.add_parser("rms", help="RMS ride indices under a random road")
+    common(sp)
+    sp.add_argument("--speed", action="append", metavar="V",
+                    help="speed [m/s]; repeat or comma-separate (default 10 and 30)")
+    sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
+    sp.add_argument("--method", choices=["quadrature", "h2"], default="quadrature",
+                    help="quadrature of the exact PSDs (default) or H2 norms of the LTI model")
+    sp.add_argument("--road-c", type=float, default=50e-8, metavar="C",
+                    help="roughness coefficient of S = c kappa^-2w (default 50e-8)")
+    sp.add_argument("--road-w", type=float, default=1.25, metavar="W", help="waviness (default 1.25)")
+    sp.add_argument("--sided", choices=["one", "two"], default="one",
+                    help="read c as a one-sided (default) or two-sided PSD")
+    sp.add_argument("--iso-class", choices=list("ABCDEFGH"), help="ISO 8608 road class instead")
+    sp.set_defaults(func=_cmd_rms)
+
+    sp = sub.add_parser("weighting", help="ISO 2631-1 frequency weighting magnitudes")
+    sp.add_argument("name", choices=["Wk", "We", "Wd"])
+    sp.add_argument("--freqs", required=True, metavar="F1,F2,..", help="frequencies [Hz]")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.set_defaults(func=_cmd_weighting)
 
     sp = sub.add_parser("report", help="the study: modal table and figures")
     common(sp, json_flag=False)

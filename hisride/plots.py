@@ -203,3 +203,45 @@ def plot_pole_map(systems: dict, modes: dict | None = None, fmax_hz: float = 30.
     ax.legend()
     ax.set_title("Poles of the LTI models")
     return fig, ax
+
+
+#: Panels of :func:`plot_response_psd` (the seed paper's Figures 3 and 4).
+PSD_PANELS = (("bounce_acc_wk", "weighted bounce acc. (Wk) [(m/s^2)^2/Hz]"),
+              ("roll_acc_we", "weighted roll acc. (We) [(rad/s^2)^2/Hz]"),
+              ("tyre_force_left", "dynamic tyre force, left [N^2/Hz]"),
+              ("deflection_left", "suspension deflection, left [m^2/Hz]"))
+
+
+def plot_response_psd(freqs_hz, psds: dict, speed: float, panels=PSD_PANELS):
+    """Figures 3/4 of the seed paper: response PSDs of the three vehicles.
+
+    Parameters
+    ----------
+    freqs_hz : array_like
+        Frequencies [Hz].
+    psds : dict
+        {vehicle name: {signal: one-sided PSD array}} as from
+        :func:`hisride.ride.response_psd`.
+    speed : float
+        Vehicle speed [m/s], for the title.
+    panels : sequence of (signal, title)
+
+    Returns
+    -------
+    fig, axes : Figure and (2, 2) array of Axes
+    """
+    plt = _pyplot()
+    f = np.asarray(freqs_hz)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, constrained_layout=True)
+    for ax, (key, title) in zip(axes.flat, panels):
+        for name, psd in psds.items():
+            ax.plot(f, psd[key], **style(name))
+        ax.set_title(title, fontsize=10)
+        ax.set_xlim(f.min(), f.max())
+        ax.set_ylim(bottom=0)
+        ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("frequency [Hz]")
+    axes[0, 0].legend()
+    fig.suptitle(f"Response PSDs at {speed:g} m/s")
+    return fig, axes

@@ -27,11 +27,12 @@ from .errors import ModelError, ParameterError
 from .iso2631 import weighting_abs, weighting_block
 from .params import Vehicle
 from .road import Road, _check_speed, road_block, spectral_matrix
-from .statespace import lti
+from .statespace import ROAD_INPUTS, lti
 from .vehicle import OUTPUTS, check_freqs_hz, output_frf
 
-__all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "rms_h2",
-           "band_gramian", "adaptive_quad", "RideRMS", "rms_table"]
+__all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle",
+           "rms_h2", "band_gramian", "adaptive_quad", "RideRMS", "rms_table", "Simulation",
+           "simulate"]
 
 #: Signals whose RMS hisride reports (SI: m/s^2, rad/s^2, N, m).
 RMS_KEYS = ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
@@ -214,13 +215,96 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, **road_fit) -> c
         Inputs ``w_in``, ``w_anti`` (unit-intensity white noise), outputs
         :data:`RMS_KEYS`.
     """
-    vehicle = lti(v) if sys is None else sys
-    blocks = [road_block(road, v.body.track_width, speed, **road_fit), vehicle,
-              weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
-              weighting_block("We", "roll_acc", "roll_acc_we")]
+    blocks = [road_block(road, v.body.track_width, speed, **road_fit), weighted_vehicle(v, sys)]
     return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
                                 inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
                                 name=f"ride_{v.name}_{speed:g}", check_unused=False)
+
+
+def weighted_vehicle(v: Vehicle, sys=None) -> control.StateSpace:
+    """The vehicle's LTI model with the ISO 2631-1 weightings on its accelerations.
+
+    Inputs :data:`hisride.statespace.ROAD_INPUTS`, outputs :data:`RMS_KEYS`.
+    """
+    vehicle = lti(v) if sys is None else sys
+    blocks = [vehicle, weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
+              weighting_block("We", "roll_acc", "roll_acc_we")]
+    return control.interconnect(blocks, inplist=list(ROAD_INPUTS), outlist=list(RMS_KEYS),
+                                inputs=list(ROAD_INPUTS), outputs=list(RMS_KEYS),
+                                name=f"weighted_{v.name}", check_unused=False)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """A time-domain ride simulation.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time [s] (one period of the periodic road record, in steady state).
+    xi : ndarray (2, n)
+        Road heights under the left and right tyres [m].
+    outputs : dict
+        {signal: ndarray (n,)} for :data:`RMS_KEYS`, SI units.
+    fs : float
+        Sampling rate [Hz].
+    """
+
+    t: np.ndarray
+    xi: np.ndarray
+    outputs: dict
+    fs: float
+
+    def rms(self) -> dict:
+        """RMS of each output over the record."""
+        return {k: float(np.sqrt(np.mean(y ** 2))) for k, y in self.outputs.items()}
+
+    def welch(self, nperseg: int = 4096) -> tuple[np.ndarray, dict]:
+        """One-sided Welch PSD estimates (Hann window, 50 % overlap)."""
+        from scipy import signal
+        out = {}
+        f = None
+        for k, y in self.outputs.items():
+            f, p = signal.welch(y, fs=self.fs, nperseg=min(nperseg, y.size))
+            out[k] = p
+        return f, out
+
+
+def simulate(v: Vehicle, road: Road, speed: float, duration: float, fs: float,
+             rng: np.random.Generator, f_max: float | None = 20.0, sys=None) -> Simulation:
+    """Simulate the LTI vehicle on a random two-track road (``control.forced_response``).
+
+    The road record (:func:`hisride.road.profiles`, periodic with period
+    ``duration``) is played twice and the second period kept, so the result is
+    the periodic steady state: no start-up transient.
+
+    Parameters
+    ----------
+    v : Vehicle
+    road : Road
+    speed : float
+        [m/s]
+    duration : float
+        Record length [s].
+    fs : float
+        Sampling rate [Hz].  forced_response holds the input linearly between
+        samples, which lowers the power of a line at f by about
+        sinc^2(f / fs): use fs >= 20 f_max to keep that below 1 %.
+    rng : numpy.random.Generator
+    f_max : float
+        Highest road frequency synthesised [Hz] (default 20, the paper's band).
+    sys : control.StateSpace, optional
+        The vehicle's LTI model.
+    """
+    from .road import profiles
+    t, xi, xidot = profiles(road, v.body.track_width, speed, duration, fs, rng, f_max)
+    system = weighted_vehicle(v, sys)
+    u = np.vstack([xi, xidot])
+    u2 = np.hstack([u, u])
+    t2 = np.arange(u2.shape[1]) / fs
+    resp = control.forced_response(system, t2, u2)
+    y = np.asarray(resp.outputs)[:, t.size:]
+    return Simulation(t, xi, {k: y[i] for i, k in enumerate(system.output_labels)}, fs)
 
 
 def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.ndarray:

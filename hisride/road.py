@@ -32,7 +32,8 @@ from .params import _number
 __all__ = ["Road", "ISO8608_CLASSES", "coherence", "temporal_psd", "spectral_matrix",
            "track_psds", "RoadFilter", "road_filters", "road_block", "profiles"]
 
-#: ISO 8608 road classes: geometric-mean G_d(n0) [m^3] at n0 = 0.1 cycles/m, w = 2.
+#: ISO 8608 road classes: geometric-mean G_d(n0) [m^3] at n0 = 0.1 cycles/m
+#: (PSD exponent 2, i.e. w = 1 in S = c kappa^-2w).
 ISO8608_CLASSES = {k: 16e-6 * 4 ** i for i, k in enumerate("ABCDEFGH")}
 ISO8608_N0 = 0.1
 
@@ -48,7 +49,7 @@ class Road:
         m^0.5 cycle^1.5 for w = 1.25.  Default: the paper's "average" road,
         50e-8.
     w : float
-        Waviness [-], 0.5 < w <= 3 (default 1.25; ISO 8608 uses 2).
+        Waviness [-], 0.5 < w <= 3 (default 1.25; ISO 8608's PSD exponent 2 is w = 1).
     sided : {"one", "two"}
         How to read c: ``"one"`` (default) as a one-sided PSD; ``"two"`` as a
         two-sided one (one-sided PSD = 2 S).
@@ -69,11 +70,15 @@ class Road:
 
     @classmethod
     def iso8608(cls, road_class: str) -> "Road":
-        """ISO 8608 class A-H: G_d(n) = G_d(n0) (n / n0)^-2, n0 = 0.1 cycles/m (one-sided)."""
+        """ISO 8608 class A-H: G_d(n) = G_d(n0) (n / n0)^-2, n0 = 0.1 cycles/m (one-sided).
+
+        ISO 8608's waviness w = 2 is the exponent of the PSD itself; in the
+        seed paper's form c |kappa|^-2w it is w = 1, c = G_d(n0) n0^2.
+        """
         if road_class not in ISO8608_CLASSES:
             raise ParameterError("road class", road_class,
                                  f"must be one of {', '.join(ISO8608_CLASSES)} (ISO 8608)")
-        return cls(c=ISO8608_CLASSES[road_class] * ISO8608_N0 ** 4, w=2.0, sided="one")
+        return cls(c=ISO8608_CLASSES[road_class] * ISO8608_N0 ** 2, w=1.0, sided="one")
 
     @property
     def one_sided_c(self) -> float:
@@ -364,13 +369,15 @@ def road_block(road: Road, track_width: float, speed: float, name: str = "road",
 
 def profiles(road: Road, track_width: float, speed: float, duration: float, fs: float,
              rng: np.random.Generator, f_max: float | None = None):
-    """Correlated two-track road profiles in time, by spectral synthesis.
+    """Correlated two-track road profiles in time: one realisation of the
+    Gaussian road, by spectral synthesis.
 
-    The in-phase and anti-phase parts are sums of cosines on the grid
-    f_k = k / duration (k >= 1, up to ``f_max``, default fs / 2) with
-    amplitudes sqrt(2 G(f_k) df) from :func:`track_psds` and independent
-    uniform random phases; the tracks are xi_l = xi_s + xi_a and
-    xi_r = xi_s - xi_a, so their cross-spectrum is G gamma.
+    The in-phase and anti-phase parts are sums of cosines and sines on the
+    grid f_k = k / duration (k >= 1, up to ``f_max``, default fs / 2) with
+    independent normal coefficients of variance G(f_k) df (G from
+    :func:`track_psds` at speed V); the tracks are xi_l = xi_s + xi_a and
+    xi_r = xi_s - xi_a, so their cross-spectrum is G gamma.  The record is
+    periodic with period ``duration``.
 
     Parameters
     ----------
@@ -401,19 +408,18 @@ def profiles(road: Road, track_width: float, speed: float, duration: float, fs: 
     n = int(round(duration * fs))
     if n < 4:
         raise ParameterError("duration * fs", duration * fs, "must give at least 4 samples")
-    df = 1.0 / duration
-    f_max = fs / 2 if f_max is None else f_max
+    df = fs / n
+    f_max = fs / 2 if f_max is None else min(f_max, fs / 2)
     k = np.arange(1, int(f_max / df) + 1)
+    k = k[k < n // 2]
     f = k * df
     t = np.arange(n) / fs
     parts, rates = [], []
     for g in track_psds(road, f / v, track_width):
-        amp = np.sqrt(2 * (g / v) * df)
-        phase = rng.uniform(0, 2 * np.pi, size=f.size)
-        # ifft of the one-sided line spectrum: exact sum of cosines on the grid
+        sigma = np.sqrt(g / v * df)
+        coef = sigma * (rng.standard_normal(f.size) - 1j * rng.standard_normal(f.size))
         spec = np.zeros(n // 2 + 1, dtype=complex)
-        keep = k < spec.size
-        spec[k[keep]] = amp[keep] * np.exp(1j * phase[keep]) * n / 2
+        spec[k] = coef * n / 2          # irfft: x = sum A cos(2 pi f t) + B sin(2 pi f t)
         parts.append(np.fft.irfft(spec, n))
         rates.append(np.fft.irfft(spec * 2j * np.pi * np.arange(spec.size) * df, n))
     xi = np.vstack([parts[0] + parts[1], parts[0] - parts[1]])

@@ -1,0 +1,311 @@
+"""Random road, ISO 2631-1 weightings, response PSDs and RMS by two methods."""
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+from scipy import integrate, special
+
+import hisride
+from hisride.errors import ModelError
+from hisride.iso2631 import weighting, weighting_abs, weighting_block
+from hisride.ride import (RMS_KEYS, adaptive_quad, band_gramian, response_psd, rms_h2,
+                          rms_quadrature, rms_table, ride_system, simulate)
+from hisride.road import (ISO8608_CLASSES, Road, coherence, road_block, road_filters,
+                          spectral_matrix, temporal_psd, track_psds)
+from hisride.statespace import freqresp
+
+ROAD = Road()
+SPEEDS = (10.0, 30.0)
+
+
+@pytest.fixture(scope="module")
+def tables(fleet):
+    res = {"his": [m.f_hz for m in fleet.modes],
+           "equivalent_bounce": [m.f_hz for m in fleet.equivalent_bounce.modes],
+           "equivalent_roll": [m.f_hz for m in fleet.equivalent_roll.modes]}
+    quad = rms_table(fleet.vehicles, ROAD, SPEEDS, method="quadrature", resonances=res)
+    h2 = rms_table(fleet.vehicles, ROAD, SPEEDS, method="h2")
+    return quad, h2
+
+
+# --- road ---------------------------------------------------------------
+
+@pytest.mark.parametrize("w", [0.8, 1.0, 1.25, 1.7, 2.0])
+@pytest.mark.parametrize("kappa", [0.01, 0.08, 0.3, 1.0])
+def test_coherence_matches_integral_of_the_isotropic_2d_spectrum(w, kappa):
+    """gamma = S_cross / S_direct with the 2-D spectrum ~ |k|^-(2w+1) integrated
+    across the track: int cos(2 pi eta B) (kappa^2 + eta^2)^-(w+1/2) d eta."""
+    track = 1.5
+
+    def across(weight_cos):
+        f = lambda eta: (kappa ** 2 + eta ** 2) ** (-(w + 0.5))  # noqa: E731
+        cut = 40 * kappa  # the peak of width kappa by plain quadrature, the tail by QAWF
+        if weight_cos:
+            g = lambda eta: f(eta) * np.cos(2 * np.pi * track * eta)  # noqa: E731
+            head = integrate.quad(g, 0, cut, limit=400, epsabs=0, epsrel=1e-10)[0]
+            return head + integrate.quad(f, cut, np.inf, weight="cos", wvar=2 * np.pi * track)[0]
+        return integrate.quad(f, 0, np.inf, epsabs=0, epsrel=1e-12)[0]
+
+    assert coherence(kappa, track, w) == pytest.approx(across(True) / across(False), rel=1e-6)
+
+
+def test_coherence_limits_and_track_split():
+    assert coherence(0.0, 1.5, 1.25) == 1.0
+    assert coherence(50.0, 1.5, 1.25) < 1e-30
+    k = np.logspace(-5, 1, 200)
+    s_in, s_anti = track_psds(ROAD, k, 1.5)
+    # the small-x series of 1 - gamma is good to 1e-8 of itself, 1e-11 of the sum
+    np.testing.assert_allclose(s_in + s_anti, ROAD.spatial_psd(k), rtol=1e-10)
+    g = ROAD.spatial_psd(k)
+    # the difference of two near-equal halves cancels where gamma ~ 0: absolute floor
+    assert np.all(np.abs(s_in - s_anti - g * coherence(k, 1.5, 1.25)) <= 1e-10 * g)
+    assert np.all(s_anti > 0)
+
+
+def test_road_spectra_units_and_conventions():
+    f = np.array([0.5, 2.0, 8.0])
+    np.testing.assert_allclose(temporal_psd(ROAD, f, 20.0), 50e-8 * (f / 20.0) ** -2.5 / 20.0)
+    sm = spectral_matrix(ROAD, f, 20.0, 1.5)
+    assert sm.shape == (3, 2, 2) and np.allclose(sm, np.swapaxes(sm, 1, 2))
+    two = Road(sided="two")
+    np.testing.assert_allclose(two.spatial_psd(f), 2 * ROAD.spatial_psd(f))
+    c = Road.iso8608("C")
+    assert c.spatial_psd(0.1) == pytest.approx(256e-6)
+    assert c.spatial_psd(0.2) == pytest.approx(64e-6)
+    assert ISO8608_CLASSES["A"] == 16e-6 and ISO8608_CLASSES["H"] == pytest.approx(262144e-6)
+    with pytest.raises(hisride.ParameterError, match="road class"):
+        Road.iso8608("Z")
+    with pytest.raises(hisride.ParameterError, match="Road.w"):
+        Road(w=0.3)
+    with pytest.raises(hisride.ParameterError, match="speed"):
+        temporal_psd(ROAD, f, -1.0)
+
+
+def test_shaping_filters_fit_and_are_minimum_phase():
+    for flt in road_filters(ROAD, 1.5):
+        assert flt.max_error_db < 0.05
+        assert np.all(flt.poles > 0) and np.all(flt.zeros > 0)   # roots at -poles, -zeros
+        assert flt.poles.size - flt.zeros.size >= 2
+    blk = road_block(ROAD, 1.5, 20.0)
+    assert np.all(control.poles(blk).real < 0)
+    f = np.array([0.1, 1.0, 5.0, 15.0])
+    g = freqresp(blk, 2 * np.pi * f)
+    # one-sided PSD of xi_l: 2 (|F_in|^2 + |F_anti|^2) for unit white noises
+    psd_l = 2 * np.sum(np.abs(g[:, 0, :]) ** 2, axis=1)
+    np.testing.assert_allclose(psd_l, temporal_psd(ROAD, f, 20.0), rtol=0.012)
+    cross = 2 * np.sum(g[:, 0, :] * np.conj(g[:, 1, :]), axis=1).real
+    # the cross-spectrum is the difference of the two fitted parts: its error is
+    # bounded by theirs, i.e. relative to the direct spectrum
+    exact_cross = spectral_matrix(ROAD, f, 20.0, 1.5)[:, 0, 1]
+    assert np.all(np.abs(cross - exact_cross) <= 0.012 * temporal_psd(ROAD, f, 20.0))
+    # road velocity is the derivative of the height
+    np.testing.assert_allclose(g[:, 2], 2j * np.pi * f[:, None] * g[:, 0], rtol=1e-9)
+
+
+# --- ISO 2631-1 -----------------------------------------------------------
+
+# ISO 2631-1:1997 Tables 3 and 4, factors x 1000 at the one-third-octave centres.
+TABLE_F = [0.1, 0.125, 0.16, 0.2, 0.25, 0.315, 0.4, 0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5,
+           3.15, 4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0]
+TABLES = {
+    "Wk": [31.2, 48.6, 79.0, 121, 182, 263, 352, 418, 459, 477, 482, 484, 494, 531, 631, 804,
+           967, 1039, 1054, 1036, 988, 902, 768, 636, 513, 405, 314, 246, 186, 132],
+    "Wd": [62.4, 97.3, 158, 243, 365, 530, 713, 853, 944, 992, 1011, 1008, 968, 890, 776, 642,
+           512, 409, 323, 253, None, 161, 125, 100, 80.0, 63.2, 49.4, 38.8, 29.5, 21.1],
+    "We": [62.5, 97.5, 159, 245, 368, 536, 723, 862, 939, 941, 880, 772, 632, 512, 409, 323,
+           253, 202, 160, 125, 100, 80.1, 62.5, 50.0, 39.9, 31.6, 24.7, 19.4, 14.8, 10.5],
+}
+
+
+@pytest.mark.parametrize("name", ["Wk", "Wd", "We"])
+def test_weightings_match_the_standards_tables(name):
+    """Within the tables' 3-digit rounding (0.5 %) plus 0.3 %.  (Wd at 10 Hz is
+    left out: secondary sources print 212, the formula and its neighbours give 202.)"""
+    f = np.array([x for x, t in zip(TABLE_F, TABLES[name]) if t is not None])
+    ref = np.array([t for t in TABLES[name] if t is not None]) / 1000
+    np.testing.assert_allclose(weighting_abs(name, f), ref, rtol=0.008)
+
+
+def test_weighting_block_equals_its_transfer_function():
+    f = np.logspace(-1, 2, 30)
+    for name in ("Wk", "We", "Wd"):
+        blk = weighting_block(name, "a", "b")
+        tf = weighting(name)
+        np.testing.assert_allclose(np.abs(freqresp(blk, 2 * np.pi * f)[:, 0, 0]),
+                                   np.abs(tf(2j * np.pi * f)), rtol=1e-9)
+        assert blk.input_labels == ["a"] and blk.output_labels == ["b"]
+    with pytest.raises(hisride.ParameterError, match="weighting"):
+        weighting("Wz")
+
+
+# --- quadrature and H2 ---------------------------------------------------
+
+def test_adaptive_quadrature_on_a_closed_form():
+    """int_0^20 f^1.5 exp(-f) df = lower incomplete gamma(2.5, 20)."""
+    val, err = adaptive_quad(lambda x: (x ** 1.5 * np.exp(-x))[:, None], 0.0, 20.0, rtol=1e-10)
+    exact = special.gamma(2.5) * special.gammainc(2.5, 20.0)
+    assert val[0] == pytest.approx(exact, rel=1e-10)
+
+
+def test_quadrature_is_converged_and_matches_fine_simpson(car):
+    fine = rms_quadrature(car, ROAD, 10.0, rtol=1e-9)
+    default = rms_quadrature(car, ROAD, 10.0)
+    for k in RMS_KEYS:
+        assert default[k] == pytest.approx(fine[k], rel=1e-4)   # converged to 0.01 %
+    f = np.linspace(0, 20, 200_001)[1:]
+    psd = response_psd(car, ROAD, 10.0, f)
+    for k in RMS_KEYS:
+        simpson = math.sqrt(integrate.simpson(np.concatenate([[0.0], psd[k]]),
+                                              x=np.concatenate([[0.0], f])))
+        assert simpson == pytest.approx(fine[k], rel=1e-3)
+
+
+def test_band_gramian_matches_direct_integral():
+    rng = np.random.default_rng(4)
+    a = rng.normal(size=(6, 6))
+    a -= (np.max(np.linalg.eigvals(a).real) + 0.5) * np.eye(6)
+    b = rng.normal(size=(6, 2))
+    band = (0.05, 0.4)
+    p = band_gramian(a, b, band)
+
+    def integrand(w):
+        r = np.linalg.solve(1j * w * np.eye(6) - a, b)
+        return (r @ r.conj().T).real
+
+    w = np.linspace(2 * np.pi * band[0], 2 * np.pi * band[1], 20_001)
+    vals = np.array([integrand(x) for x in w])
+    direct = 2 * integrate.simpson(vals, x=w, axis=0) / (2 * np.pi)  # +/- w halves
+    np.testing.assert_allclose(p, direct, rtol=1e-6, atol=1e-9 * np.abs(direct).max())
+    full = band_gramian(a, b, (0, math.inf))
+    np.testing.assert_allclose(band_gramian(a, b, (0, 1e6)), full, rtol=1e-5, atol=1e-9)
+
+
+def test_h2_agrees_with_quadrature_within_2_percent(tables):
+    quad, h2 = tables
+    worst = 0.0
+    for name in quad.values:
+        for s in SPEEDS:
+            for k in RMS_KEYS:
+                rel = abs(h2.values[name][s][k] / quad.values[name][s][k] - 1)
+                worst = max(worst, rel)
+    assert worst <= 0.02, worst
+
+
+def test_papers_qualitative_findings(tables):
+    quad, _ = tables
+    for s in SPEEDS:
+        v = {n: quad.values[n][s] for n in quad.values}
+        his, eb, er = v["his"], v["equivalent_bounce"], v["equivalent_roll"]
+        assert eb["bounce_acc_wk"] <= his["bounce_acc_wk"] < er["bounce_acc_wk"]
+        assert his["tyre_force_left"] < er["tyre_force_left"]
+        assert er["deflection_left"] < his["deflection_left"] < eb["deflection_left"]
+
+
+def test_two_sided_reading_scales_rms_by_sqrt2(car):
+    one = rms_quadrature(car, ROAD, 10.0)
+    two = rms_quadrature(car, Road(sided="two"), 10.0)
+    for k in RMS_KEYS:
+        assert two[k] == pytest.approx(math.sqrt(2) * one[k], rel=1e-6)
+
+
+def test_full_band_h2_exceeds_the_band(car):
+    sys = ride_system(car, ROAD, 10.0)
+    band, full = rms_h2(sys, (0, 20)), rms_h2(sys, (0, math.inf))
+    for k in RMS_KEYS:
+        assert full[k] >= band[k]
+    # tyre force: c_t xi_dot keeps content above 20 Hz that only the road roll-off limits
+    assert full["tyre_force_left"] > 1.01 * band["tyre_force_left"]
+
+
+def test_rms_h2_refuses_infinite_variance():
+    unstable = control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], outputs=["y"])
+    with pytest.raises(ModelError, match="not asymptotically stable"):
+        rms_h2(unstable)
+    improper = control.ss([[-1.0]], [[1.0]], [[1.0]], [[1.0]], outputs=["y"])
+    with pytest.raises(ModelError, match="feedthrough"):
+        rms_h2(improper)
+
+
+def test_bad_band_and_method(car):
+    with pytest.raises(hisride.ParameterError, match="band_hz"):
+        rms_quadrature(car, ROAD, 10.0, band_hz=(5.0, 5.0))
+    with pytest.raises(hisride.ParameterError, match="method"):
+        rms_table({"his": car}, ROAD, [10.0], method="monte-carlo")
+
+
+# --- time domain -----------------------------------------------------------
+
+def test_time_domain_simulation_agrees_within_statistical_tolerance(car):
+    """A seeded 60 s Gaussian road at 400 Hz through control.forced_response.
+    Each line of the synthesised spectrum carries an exponentially distributed
+    power, so the record's mean square has the standard deviation
+    sqrt(sum_k E_k^2), E_k = S_R(f_k) df: the bound is 4 of those plus 1 % for
+    the LTI model and the first-order hold."""
+    duration, fs, speed = 60.0, 400.0, 10.0
+    sim = simulate(car, ROAD, speed, duration, fs, np.random.default_rng(2026))
+    df = 1 / duration
+    f = np.arange(1, int(20 / df) + 1) * df
+    psd = response_psd(car, ROAD, speed, f)
+    rms = sim.rms()
+    for k in ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "deflection_left"):
+        e = psd[k] * df
+        expected, sigma = e.sum(), math.sqrt(np.sum(e ** 2))
+        assert abs(rms[k] ** 2 - expected) <= 4 * sigma + 0.01 * expected, k
+    # Welch PSDs: band powers in three bands, same statistics per band
+    fw, pw = sim.welch(nperseg=8192)
+    for lo, hi in ((0.5, 2.0), (2.0, 6.0), (6.0, 12.0)):
+        sel = (fw >= lo) & (fw < hi)
+        line = (f >= lo) & (f < hi)
+        for k in ("bounce_acc_wk", "tyre_force_left"):
+            e = psd[k][line] * df
+            est = np.sum(pw[k][sel]) * (fw[1] - fw[0])
+            assert abs(est - e.sum()) <= 4 * math.sqrt(np.sum(e ** 2)) + 0.05 * e.sum(), (k, lo)
+
+
+def test_profiles_need_a_generator():
+    from hisride.road import profiles
+    with pytest.raises(hisride.ParameterError, match="rng"):
+        profiles(ROAD, 1.5, 10.0, 10.0, 100.0, rng=42)
+    t, xi, xidot = profiles(ROAD, 1.5, 10.0, 10.0, 100.0, np.random.default_rng(0))
+    t2, xi2, _ = profiles(ROAD, 1.5, 10.0, 10.0, 100.0, np.random.default_rng(0))
+    np.testing.assert_array_equal(xi, xi2)
+    assert xi.shape == xidot.shape == (2, t.size)
+
+
+# --- CLI and figures -------------------------------------------------------
+
+@pytest.mark.parametrize("method", ["quadrature", "h2"])
+def test_cli_rms_json(capsys, method):
+    from hisride.cli import main
+    assert main(["rms", "--speed", "10", "--speed", "30", "--method", method, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["band_hz"] == [0.0, 20.0] and data["method"] == method
+    assert data["road"] == {"c": 50e-8, "w": 1.25, "sided": "one"}
+    assert set(data["vehicles"]) == {"his", "equivalent_bounce", "equivalent_roll"}
+    for per in data["vehicles"].values():
+        assert set(per) == {"10", "30"}
+        assert {"bounce_acc_wk", "roll_acc_we", "tyre_force_left", "deflection_left",
+                "bounce_acc", "roll_acc"} <= set(per["10"])
+
+
+def test_cli_weighting_and_errors(capsys):
+    from hisride.cli import main
+    assert main(["weighting", "Wk", "--freqs", "1,4,8", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["freqs_hz"] == [1.0, 4.0, 8.0]
+    np.testing.assert_allclose(data["abs"], [0.482, 0.967, 1.036], rtol=2e-3)
+    for argv in (["rms", "--speed", "-5"], ["rms", "--band", "3,1"], ["weighting", "Wq",
+                                                                      "--freqs", "1"]):
+        assert main(argv) == 2
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_response_psd_figure(fleet, tmp_path):
+    from hisride.plots import plot_response_psd, save
+    f = np.linspace(0.05, 20, 200)
+    psds = {n: response_psd(v, ROAD, 10.0, f) for n, v in fleet.vehicles.items()}
+    fig, axes = plot_response_psd(f, psds, 10.0)
+    assert axes.shape == (2, 2) and len(axes[0, 0].get_lines()) == 3
+    assert save(fig, tmp_path / "f3.png").stat().st_size > 10_000
