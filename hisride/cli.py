@@ -226,27 +226,40 @@ def _cmd_weighting(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from pathlib import Path
-    from .plots import plot_displacement_frf, save
-    fl = fleet(_vehicle(args))
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ParameterError("--out", str(out), f"cannot be created ({err.strerror})") from None
-    print(modal_table(fl))
-    freqs = np.linspace(0.0, 20.0, 801)
-    fig, _ = plot_displacement_frf(freqs, {n: frf(v, freqs) for n, v in fl.vehicles.items()})
-    print(f"wrote {save(fig, out / 'figure2_frf.png')}")
-    from .plots import plot_bode_overlay, plot_pole_map
-    from .statespace import lti
-    from .vehicle import named_frf
-    systems = {n: lti(v) for n, v in fl.vehicles.items()}
-    fb = np.logspace(-1, np.log10(50.0), 400)
-    fig, _ = plot_bode_overlay(fb, systems, {n: named_frf(v, fb) for n, v in fl.vehicles.items()})
-    print(f"wrote {save(fig, out / 'bode_exact_vs_lti.png')}")
-    fig, _ = plot_pole_map(systems, {"his": fl.modes})
-    print(f"wrote {save(fig, out / 'pole_map.png')}")
+    from .report import build_report
+    speeds = _speeds([args.speeds])
+    band = _band(args.band)
+    if args.vehicle:
+        from pathlib import Path
+        vehicle = load_vehicle(args.vehicle)
+        text = Path(args.vehicle).read_text(encoding="utf-8")
+    else:
+        vehicle, text = typical(), None
+    rep = build_report(vehicle, args.out, speeds, band, quiet=args.quiet, vehicle_text=text)
+    if not args.quiet:
+        print(f"hisride report: wrote {len(rep.files)} files to {rep.out}/ in {rep.seconds:.1f} s",
+              file=sys.stderr)
+    for line in rep.results["reading"]:
+        print(line)
+    print(f"report: {rep.out / 'index.html'}")
+    return 0
+
+
+def _cmd_vehicle(args) -> int:
+    from .io import save_vehicle
+    from .summary import derived, parameter_rows
+    if args.write:
+        path = save_vehicle(typical(), args.write)
+        print(f"wrote the canonical vehicle to {path}")
+        return 0
+    v = load_vehicle(args.show)
+    width = max(len(k) for k, _ in parameter_rows(v))
+    print(f"{args.show}: valid")
+    for k, val in parameter_rows(v):
+        print(f"  {k:<{width}}  {val}")
+    print("derived quantities (SI):")
+    for k, val in derived(v).items():
+        print(f"  {k:<{width}}  {val:.6g}")
     return 0
 
 
@@ -302,10 +315,20 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.set_defaults(func=_cmd_weighting)
 
-    sp = sub.add_parser("report", help="the study: modal table and figures")
+    sp = sub.add_parser("report", help="the whole study as a report directory")
     common(sp, json_flag=False)
-    sp.add_argument("--out", default="hisride-report", metavar="DIR", help="output directory")
+    sp.add_argument("--speeds", default="10,30", metavar="V1,V2,..", help="speeds [m/s]")
+    sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
+    sp.add_argument("--out", default="hisride-report", metavar="DIR",
+                    help="output directory (default hisride-report)")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp.set_defaults(func=_cmd_report)
+
+    sp = sub.add_parser("vehicle", help="write the canonical vehicle file, or check one")
+    group = sp.add_mutually_exclusive_group(required=True)
+    group.add_argument("--write", metavar="FILE.toml", help="write the canonical car, commented")
+    group.add_argument("--show", metavar="FILE.toml", help="validate and print a vehicle file")
+    sp.set_defaults(func=_cmd_vehicle)
     return p
 
 
@@ -320,6 +343,10 @@ def main(argv=None) -> int:
         return 2
     except (HisrideError, ValueError) as err:
         print(f"hisride: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"hisride: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "),
+              file=sys.stderr)
         return 2
 
 

@@ -245,3 +245,43 @@ def plot_response_psd(freqs_hz, psds: dict, speed: float, panels=PSD_PANELS):
     axes[0, 0].legend()
     fig.suptitle(f"Response PSDs at {speed:g} m/s")
     return fig, axes
+
+
+def plot_rms_bars(values: dict, speeds, keys=("bounce_acc_wk", "roll_acc_we",
+                                               "tyre_force_left", "deflection_left")):
+    """Bar chart of RMS ride indices relative to the HIS car (HIS = 1).
+
+    Parameters
+    ----------
+    values : dict
+        {vehicle: {speed: {signal: RMS}}} as in :class:`hisride.ride.RideRMS`.
+    speeds : sequence of float
+        [m/s], one panel each.
+    keys : sequence of str
+        Signals to show.
+
+    Returns
+    -------
+    fig, axes : Figure and array of Axes (one per speed)
+    """
+    plt = _pyplot()
+    speeds = list(speeds)
+    fig, axes = plt.subplots(1, len(speeds), figsize=(5.5 * len(speeds), 4.2), squeeze=False,
+                             constrained_layout=True, sharey=True)
+    names = list(values)
+    width = 0.8 / len(names)
+    x = np.arange(len(keys))
+    for ax, s in zip(axes[0], speeds):
+        ref = values.get("his", values[names[0]])[s]
+        for j, n in enumerate(names):
+            rel = [values[n][s][k] / ref[k] for k in keys]
+            st = style(n)
+            ax.bar(x + (j - (len(names) - 1) / 2) * width, rel, width, label=st["label"],
+                   color=st.get("color"))
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xticks(x, [k.replace("_", " ") for k in keys], rotation=15)
+        ax.set_title(f"{s:g} m/s")
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0, 0].set_ylabel("RMS / RMS of the HIS car")
+    axes[0, 0].legend()
+    return fig, axes[0]

@@ -1,0 +1,414 @@
+"""``hisride report``: the whole study of one vehicle as files.
+
+Writes, into the output directory (atomically: everything goes into a
+temporary sibling directory that replaces the target only when complete):
+
+* ``index.md`` and ``index.html`` (self-contained, figures embedded);
+* figures: ``figure2_frf.png``, ``psd_<V>ms.png`` per speed (the paper's
+  Figures 3 and 4), ``bode_exact_vs_lti.png``, ``pole_map.png``,
+  ``rms_bars.png``;
+* ``results.json`` (all of it as data, with the hisride version and the
+  vehicle file's text) and ``rms.csv``.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, accuracy, mode_errors
+from .errors import ParameterError
+from .io import vehicle_to_toml
+from .modes import Fleet, equivalents, fleet, lti_modes
+from .params import Vehicle
+from .plots import (plot_bode_overlay, plot_displacement_frf, plot_pole_map, plot_response_psd,
+                    plot_rms_bars, save)
+from .ride import RMS_KEYS, response_psd, rms_table
+from .road import Road
+from .statespace import lti
+from .summary import derived, parameter_rows
+from .vehicle import frf, named_frf
+
+__all__ = ["build_report", "Report", "UNITS", "reading"]
+
+#: SI unit of each RMS signal.
+UNITS = {"bounce_acc_wk": "m/s^2", "roll_acc_we": "rad/s^2", "tyre_force_left": "N",
+         "tyre_force_right": "N", "deflection_left": "m", "deflection_right": "m",
+         "bounce_acc": "m/s^2", "roll_acc": "rad/s^2"}
+_INDEX_NAMES = {"bounce_acc_wk": "ride comfort, bounce (Wk-weighted bounce acceleration)",
+                "roll_acc_we": "ride comfort, roll (We-weighted roll acceleration)",
+                "tyre_force_left": "road holding (dynamic tyre force)",
+                "deflection_left": "working space (suspension deflection)"}
+_NAMES = {"his": "HIS", "equivalent_bounce": "equivalent bounce",
+          "equivalent_roll": "equivalent roll"}
+
+
+@dataclass
+class _Doc:
+    """Blocks rendered to both Markdown and HTML."""
+
+    blocks: list = field(default_factory=list)
+
+    def h(self, level, text):
+        self.blocks.append(("h", level, text))
+
+    def p(self, text):
+        self.blocks.append(("p", text))
+
+    def ul(self, items):
+        self.blocks.append(("ul", list(items)))
+
+    def table(self, header, rows):
+        self.blocks.append(("table", list(header), [list(map(str, r)) for r in rows]))
+
+    def img(self, path, caption):
+        self.blocks.append(("img", path, caption))
+
+    def markdown(self) -> str:
+        out = []
+        for b in self.blocks:
+            if b[0] == "h":
+                out.append("#" * b[1] + " " + b[2])
+            elif b[0] == "p":
+                out.append(b[1])
+            elif b[0] == "ul":
+                out.append("\n".join(f"- {x}" for x in b[1]))
+            elif b[0] == "table":
+                out.append("| " + " | ".join(b[1]) + " |")
+                out[-1] += "\n|" + "---|" * len(b[1])
+                out[-1] += "".join("\n| " + " | ".join(r) + " |" for r in b[2])
+            elif b[0] == "img":
+                out.append(f"![{b[2]}]({b[1].name})\n\n*{b[2]}*")
+        return "\n\n".join(out) + "\n"
+
+    def html(self, title: str) -> str:
+        e = html.escape
+        out = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(title)}</title>",
+               "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;"
+               "line-height:1.4}table{border-collapse:collapse;margin:1em 0}"
+               "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}"
+               "th{background:#eee}img{max-width:100%}</style></head><body>"]
+        for b in self.blocks:
+            if b[0] == "h":
+                out.append(f"<h{b[1]}>{e(b[2])}</h{b[1]}>")
+            elif b[0] == "p":
+                out.append(f"<p>{e(b[1])}</p>")
+            elif b[0] == "ul":
+                out.append("<ul>" + "".join(f"<li>{e(x)}</li>" for x in b[1]) + "</ul>")
+            elif b[0] == "table":
+                out.append("<table><tr>" + "".join(f"<th>{e(x)}</th>" for x in b[1]) + "</tr>"
+                           + "".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>"
+                                     for r in b[2]) + "</table>")
+            elif b[0] == "img":
+                data = base64.b64encode(b[1].read_bytes()).decode("ascii")
+                out.append(f"<figure><img alt='{e(b[2])}' src='data:image/png;base64,{data}'>"
+                           f"<figcaption>{e(b[2])}</figcaption></figure>")
+        out.append("</body></html>")
+        return "\n".join(out)
+
+
+@dataclass(frozen=True)
+class Report:
+    """What :func:`build_report` wrote.
+
+    Attributes
+    ----------
+    out : Path
+        The report directory.
+    files : tuple of str
+        File names inside it.
+    results : dict
+        The content of ``results.json``.
+    seconds : float
+        Wall time [s].
+    """
+
+    out: Path
+    files: tuple
+    results: dict
+    seconds: float
+
+
+class _Progress:
+    def __init__(self, total: int, quiet: bool):
+        self.total, self.quiet, self.k = total, quiet, 0
+        self.t0 = time.perf_counter()
+
+    def __call__(self, text: str):
+        self.k += 1
+        if not self.quiet:
+            print(f"hisride report: [{self.k}/{self.total}] {text} "
+                  f"({time.perf_counter() - self.t0:.1f} s)", file=sys.stderr, flush=True)
+
+
+def _pct(a: float, b: float) -> float:
+    return 100.0 * (a / b - 1.0)
+
+
+def reading(rms: dict, speeds, derived_q: dict) -> list[str]:
+    """Plain-language findings computed from the RMS table (no fixed text).
+
+    Parameters
+    ----------
+    rms : dict
+        {vehicle: {speed: {signal: RMS}}} (quadrature).
+    speeds : sequence of float
+    derived_q : dict
+        :func:`hisride.summary.derived` of the HIS car.
+    """
+    lines = []
+    if "his_roll_stiffness" in derived_q:
+        lines.append(
+            f"The HIS adds {derived_q['his_roll_stiffness']:.0f} N m/rad of static roll stiffness "
+            f"({derived_q.get('roll_stiffness_ratio_his_to_springs', float('nan')):.2f} times "
+            f"that of the springs) but only {derived_q['his_bounce_stiffness']:.0f} N/m in bounce.")
+    for key, label in _INDEX_NAMES.items():
+        for s in speeds:
+            vals = {n: rms[n][s][key] for n in rms}
+            best = min(vals, key=vals.get)
+            worst = max(vals, key=vals.get)
+            his = vals.get("his")
+            others = [n for n in vals if n != "his"]
+            rel = ", ".join(f"{_pct(his, vals[n]):+.1f} % vs {_NAMES.get(n, n)}" for n in others)
+            lines.append(f"{label[0].upper() + label[1:]} at {s:g} m/s: best {_NAMES.get(best, best)}, "
+                         f"worst {_NAMES.get(worst, worst)}; the HIS car is {rel}.")
+    if {"his", "equivalent_roll", "equivalent_bounce"} <= set(rms):
+        s0 = speeds[0]
+        d_ride = _pct(rms["his"][s0]["bounce_acc_wk"], rms["equivalent_roll"][s0]["bounce_acc_wk"])
+        d_tyre = _pct(rms["his"][s0]["tyre_force_left"], rms["equivalent_roll"][s0]["tyre_force_left"])
+        d_soft = _pct(rms["his"][s0]["bounce_acc_wk"], rms["equivalent_bounce"][s0]["bounce_acc_wk"])
+        verdict = ("buys its roll stiffness with a smaller ride penalty than a stiffer conventional "
+                   "suspension" if d_ride < 0 else
+                   "does not ride better than a conventional car of the same roll mode")
+        lines.append(
+            f"Against the conventional car with the same roll mode (equivalent roll), the HIS car "
+            f"changes weighted bounce acceleration by {d_ride:+.1f} % and tyre force by "
+            f"{d_tyre:+.1f} % at {s0:g} m/s; against the soft car with the same bounce mode its "
+            f"weighted bounce acceleration differs by {d_soft:+.1f} %. On these numbers the HIS "
+            f"{verdict}.")
+    return lines
+
+
+def _modes_dict(fl: Fleet) -> dict:
+    out = {"his": fl.modes.as_dict()}
+    for n in ("equivalent_bounce", "equivalent_roll"):
+        eq = getattr(fl, n)
+        out[n] = {"k": eq.k, "c": eq.c, "modes": eq.modes.as_dict()}
+    return out
+
+
+def _prepare_out(out: Path) -> Path:
+    out = Path(out)
+    parent = out.resolve().parent
+    if out.exists() and not out.is_dir():
+        raise ParameterError("--out", str(out), "exists and is not a directory")
+    if not parent.is_dir():
+        raise ParameterError("--out", str(out), f"parent directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise ParameterError("--out", str(out), f"parent directory {parent} is not writable")
+    return Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=parent))
+
+
+def _publish(tmp: Path, out: Path) -> None:
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp made it private
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}-old-", dir=out.resolve().parent))
+        os.replace(out, old / out.name)
+        os.replace(tmp, out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out)
+
+
+def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=(0.0, 20.0),
+                 road: Road | None = None, quiet: bool = False,
+                 vehicle_text: str | None = None) -> Report:
+    """Run the study of ``v`` and write the report into ``out``.
+
+    Parameters
+    ----------
+    v : Vehicle
+        The HIS car (its two equivalent conventional cars are derived).
+    out : path-like
+        Output directory; replaced as a whole when the report is complete.
+    speeds : sequence of float
+        Vehicle speeds [m/s].
+    band_hz : (float, float)
+        Band of the RMS values and PSD figures [Hz].
+    road : Road, optional
+        Default: the seed paper's average road (one-sided).
+    quiet : bool
+        No progress lines on stderr.
+    vehicle_text : str, optional
+        The vehicle file's text, stored in ``results.json`` (default: the
+        TOML that :func:`hisride.save_vehicle` would write).
+
+    Returns
+    -------
+    Report
+    """
+    t0 = time.perf_counter()
+    road = road or Road()
+    speeds = tuple(float(s) for s in speeds)
+    band = tuple(float(b) for b in band_hz)
+    out = Path(out)
+    tmp = _prepare_out(out)
+    try:
+        progress = _Progress(7, quiet)
+        fl = fleet(v)
+        vehicles = fl.vehicles
+        d = derived(v)
+        progress("exact modes and equivalent cars")
+
+        systems = {n: lti(veh) for n, veh in vehicles.items()}
+        ss_modes = lti_modes(v, systems["his"])
+        ss_fl = Fleet(v, ss_modes, *(
+            replace(e, modes=lti_modes(e.vehicle, systems[n]))
+            for n, e in equivalents(v, ss_modes).items()))
+        acc = {n: accuracy(veh, band, sys=systems[n]) for n, veh in vehicles.items()}
+        progress("LTI models, poles and accuracy against the exact model")
+
+        f2 = np.linspace(0.0, band[1], 801)
+        fig, _ = plot_displacement_frf(f2, {n: frf(veh, f2) for n, veh in vehicles.items()})
+        figures = [(save(fig, tmp / "figure2_frf.png"),
+                    "Figure 2: displacement FRFs for a left road input (exact model)")]
+        fb = np.logspace(-1, np.log10(max(50.0, band[1])), 400)
+        fig, _ = plot_bode_overlay(fb, systems, {n: named_frf(veh, fb) for n, veh in vehicles.items()})
+        figures.append((save(fig, tmp / "bode_exact_vs_lti.png"),
+                        "Bode overlay: exact impedance model vs rational LTI model"))
+        fig, _ = plot_pole_map(systems, {"his": fl.modes})
+        figures.append((save(fig, tmp / "pole_map.png"), "Poles of the LTI models"))
+        progress("Figure 2, Bode overlay and pole map")
+
+        res = {n: [m.f_hz for m in mo] for n, mo in
+               (("his", fl.modes), ("equivalent_bounce", fl.equivalent_bounce.modes),
+                ("equivalent_roll", fl.equivalent_roll.modes))}
+        quad = rms_table(vehicles, road, speeds, band, method="quadrature", resonances=res)
+        progress("RMS by adaptive quadrature of the exact PSDs")
+        h2 = rms_table(vehicles, road, speeds, band, method="h2", systems=systems)
+        progress("RMS as band-limited H2 norms of the LTI models")
+
+        fp = np.linspace(max(band[0], band[1] / 2000), band[1], 800)
+        for k, s in enumerate(speeds):
+            psds = {n: response_psd(veh, road, s, fp) for n, veh in vehicles.items()}
+            fig, _ = plot_response_psd(fp, psds, s)
+            tag = {0: "Figure 3", 1: "Figure 4"}.get(k, "Response PSDs")
+            figures.append((save(fig, tmp / f"psd_{s:g}ms.png"),
+                            f"{tag}: response PSDs at {s:g} m/s (exact model)"))
+        fig, _ = plot_rms_bars(quad.values, speeds)
+        figures.append((save(fig, tmp / "rms_bars.png"),
+                        "RMS of the four indices relative to the HIS car"))
+        progress("Figures 3 and 4 (response PSDs) and the RMS bar chart")
+
+        lines = reading(quad.values, speeds, d)
+        results = {
+            "hisride_version": __version__,
+            "vehicle": v.name,
+            "vehicle_toml": vehicle_text if vehicle_text is not None else vehicle_to_toml(v),
+            "speeds_m_s": list(speeds),
+            "band_hz": list(band),
+            "road": road.as_dict(),
+            "derived": d,
+            "modes": {"exact": _modes_dict(fl), "ss": _modes_dict(ss_fl)},
+            "accuracy": {
+                "bounds": {"mag": MAG_BOUND, "phase_deg": PHASE_BOUND_DEG},
+                "vehicles": {n: {"n_states": a.n_states, "max_rel_err_mag": a.max_mag,
+                                 "max_err_phase_deg": a.max_phase_deg} for n, a in acc.items()},
+                "modes_ss_vs_exact": mode_errors(ss_modes, fl.modes),
+            },
+            "rms": {"quadrature": quad.as_dict(), "h2": h2.as_dict()},
+            "reading": lines,
+            "figures": [p.name for p, _ in figures],
+        }
+        _write_tables(tmp, quad, h2, speeds)
+        (tmp / "results.json").write_text(json.dumps(results, indent=2), encoding="utf-8")
+        doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures)
+        (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
+        (tmp / "index.html").write_text(doc.html(f"hisride report: {v.name}"), encoding="utf-8")
+        progress("index.md, index.html, results.json, rms.csv")
+        files = tuple(sorted(p.name for p in tmp.iterdir()))
+        _publish(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return Report(out, files, results, time.perf_counter() - t0)
+
+
+def _write_tables(tmp: Path, quad, h2, speeds) -> None:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["vehicle", "speed_m_s", "signal", "unit", "rms_quadrature", "rms_h2",
+                "change_vs_his_percent"])
+    for n, per in quad.values.items():
+        for s in speeds:
+            for k in RMS_KEYS:
+                q = per[s][k]
+                w.writerow([n, f"{s:g}", k, UNITS[k], f"{q:.8g}", f"{h2.values[n][s][k]:.8g}",
+                            f"{_pct(q, quad.values['his'][s][k]):.4f}" if "his" in quad.values
+                            else ""])
+    (tmp / "rms.csv").write_text(buf.getvalue(), encoding="utf-8")
+
+
+def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures) -> _Doc:
+    doc = _Doc()
+    doc.h(1, f"hisride report: {v.name}")
+    doc.p(f"hisride {__version__}. Roll-plane half-car with a hydraulically interconnected "
+          f"suspension compared with its two equivalent conventional cars. Road: "
+          f"S(kappa) = {road.c:g} kappa^-{2 * road.w:g} ({road.sided}-sided), speeds "
+          f"{', '.join(f'{s:g}' for s in speeds)} m/s, band {band[0]:g}-{band[1]:g} Hz. SI units.")
+    doc.h(2, "Findings")
+    doc.ul(lines)
+    doc.h(2, "Vehicle parameters")
+    doc.table(["parameter", "value (SI)"], parameter_rows(v))
+    doc.h(2, "Derived quantities")
+    doc.table(["quantity", "value (SI)"], [(k, f"{val:.6g}") for k, val in d.items()])
+    doc.h(2, "Modes")
+    rows = []
+    for name, ex, ss in (("HIS", fl.modes, ss_fl.modes),
+                         ("equivalent bounce", fl.equivalent_bounce.modes,
+                          ss_fl.equivalent_bounce.modes),
+                         ("equivalent roll", fl.equivalent_roll.modes, ss_fl.equivalent_roll.modes)):
+        for a, b in zip(ex, ss):
+            rows.append((name, a.label, f"{a.f_hz:.4f}", f"{a.zeta:.4f}", f"{b.f_hz:.4f}",
+                         f"{b.zeta:.4f}"))
+    doc.table(["vehicle", "mode", "f_n exact [Hz]", "zeta exact", "f_n LTI [Hz]", "zeta LTI"], rows)
+    doc.h(2, "Equivalent conventional cars")
+    doc.table(["car", "k_e [N/m]", "c_e [N s/m]", "eigenvalue residual"],
+              [(_NAMES[n], f"{getattr(fl, n).k:.1f}", f"{getattr(fl, n).c:.1f}",
+                f"{getattr(fl, n).residual:.1e}") for n in ("equivalent_bounce", "equivalent_roll")])
+    doc.h(2, "RMS ride indices")
+    doc.p("Quadrature: adaptive Gauss-Kronrod integration of the exact response PSDs. H2: "
+          "band-limited H2 norm of road filters + LTI model + ISO 2631-1 weightings. Change: "
+          "quadrature RMS against the HIS car at the same speed.")
+    rows = []
+    for s in speeds:
+        for k in RMS_KEYS:
+            for n in quad.values:
+                q, hh = quad.values[n][s][k], h2.values[n][s][k]
+                rows.append((f"{s:g}", k, UNITS[k], _NAMES.get(n, n), f"{q:.5g}", f"{hh:.5g}",
+                             f"{_pct(q, quad.values['his'][s][k]):+.1f} %"))
+    doc.table(["V [m/s]", "signal", "unit", "vehicle", "RMS quadrature", "RMS H2",
+               "change vs HIS"], rows)
+    doc.h(2, "Exact model vs LTI model")
+    doc.table(["vehicle", "states", "max magnitude error", "max phase error [deg]", "within bounds"],
+              [(_NAMES.get(n, n), a.n_states, f"{100 * a.max_mag:.3f} %", f"{a.max_phase_deg:.3f}",
+                "yes" if a.within() else "NO") for n, a in acc.items()])
+    doc.h(2, "Figures")
+    for path, caption in figures:
+        doc.img(path, caption)
+    return doc
