@@ -8,7 +8,10 @@ The public API, re-exported here:
   (accelerations, tyre forces, deflections, eqs. 6-8);
 * modes: :func:`exact_modes`, :func:`equivalent`, :func:`fleet`;
 * state space: :func:`lti` (the car as a named-signal ``control.StateSpace``),
-  :func:`lti_modes`, and ``frf(..., method="ss")``.
+  :func:`lti_modes`, and ``frf(..., method="ss")``;
+* ride: :class:`Road`, :func:`response_psd`, :func:`rms_quadrature`,
+  :func:`ride_system` + :func:`rms_h2`, :func:`rms_table`, :func:`simulate`,
+  and the ISO 2631-1 :func:`weighting`.
 
 >>> import hisride
 >>> car = hisride.typical()
@@ -27,6 +30,9 @@ from .params import (Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid
 from .vehicle import OUTPUTS, frf, output_frf
 from .statespace import ROAD_INPUTS, lti
 from .modes import lti_modes
+from .road import Road
+from .ride import RMS_KEYS, response_psd, rms_h2, rms_quadrature, rms_table, ride_system, simulate
+from .iso2631 import weighting
 
 __all__ = [
     "__version__", "HisrideError", "ParameterError", "ConvergenceError", "ModelError",
@@ -34,5 +40,7 @@ __all__ = [
     "Vehicle", "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics",
     "frf", "output_frf", "OUTPUTS", "lti", "ROAD_INPUTS", "lti_modes",
+    "Road", "RMS_KEYS", "response_psd", "rms_quadrature", "rms_h2", "rms_table", "ride_system",
+    "simulate", "weighting",
     "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "fleet",
 ]
