@@ -21,6 +21,7 @@ from .hydraulics.rational import DEFAULT_BRANCHES, DEFAULT_SEGMENTS
 from .modes import MODE_LABELS, Modes
 from .params import Vehicle
 from .statespace import lti, lti_frf
+from .vehicle import check_band
 from .vehicle import frf as exact_frf
 from .vehicle import output_frf
 
@@ -105,9 +106,9 @@ def accuracy(v: Vehicle, band_hz=(0.0, 20.0), n_freq: int = 2001,
     sys : control.StateSpace, optional
         A prebuilt :func:`hisride.lti` system (then branches/segments unused).
     """
-    lo, hi = (float(x) for x in band_hz)
-    if not (0 <= lo < hi) or not np.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be two frequencies 0 <= low < high [Hz]")
+    lo, hi = check_band(band_hz)
+    if not np.isfinite(hi):
+        raise ParameterError("band_hz", band_hz, "must be finite for an FRF comparison")
     f = np.linspace(lo, hi, n_freq)
     sys = lti(v, branches=branches, segments=segments) if sys is None else sys
     t, h = lti_frf(v, f, sys)

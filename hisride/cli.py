@@ -19,7 +19,7 @@ from .hydraulics.rational import DEFAULT_BRANCHES
 from .io import load_vehicle, typical
 from .mechanics import DOFS
 from .modes import MODE_LABELS, fleet
-from .vehicle import INPUTS, check_freqs_hz, frf
+from .vehicle import INPUTS, check_band, check_freqs_hz, frf
 
 __all__ = ["main", "build_parser"]
 
@@ -120,9 +120,9 @@ def _cmd_frf(args) -> int:
 
 def _band(text: str, name: str = "--band") -> tuple[float, float]:
     vals = _floats(text, name)
-    if len(vals) != 2 or not (0 <= vals[0] < vals[1]) or not np.all(np.isfinite(vals)):
+    if len(vals) != 2 or not np.all(np.isfinite(vals)):
         raise ParameterError(name, text, "must be 'low,high' with 0 <= low < high [Hz], e.g. 0,20")
-    return vals[0], vals[1]
+    return check_band(vals, name)
 
 
 def _cmd_check(args) -> int:
@@ -179,13 +179,9 @@ def _road(args):
 
 
 def _speeds(values) -> list[float]:
-    out = []
-    for text in values or ["10", "30"]:
-        for v in _floats(text, "--speed"):
-            if not (np.isfinite(v) and v > 0):
-                raise ParameterError("--speed", text, "must be a finite speed > 0 [m/s]")
-            out.append(v)
-    return out
+    from .road import check_speed
+    return [check_speed(v, "--speed") for text in values or ["10", "30"]
+            for v in _floats(text, "--speed")]
 
 
 def _cmd_rms(args) -> int:

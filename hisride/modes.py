@@ -188,13 +188,6 @@ def _modes_from_qep(v, m, c, k) -> Modes:
                    for lbl, i in zip(MODE_LABELS, idx)))
 
 
-def _det_scaled(v: Vehicle, s) -> tuple[np.ndarray, np.ndarray]:
-    d = dynamic_stiffness(v, s)
-    # Hadamard's bound: |det D| <= prod of row norms; the ratio is scale free.
-    bound = np.prod(np.linalg.norm(d, axis=2), axis=1)
-    return np.linalg.det(d), bound
-
-
 def _newton_root(v: Vehicle, s0: complex, found=(), tol: float = 1e-13,
                  max_iter: int = 80) -> complex:
     """Newton on det D(s), deflated by the roots already ``found``.
@@ -496,7 +489,7 @@ def lti_modes(v: Vehicle, sys=None, branches: int | None = None) -> Modes:
     structural = [Mode(lbl, complex(lam[picked[lbl]]), _normalise(shapes[picked[lbl]]))
                   for lbl in MODE_LABELS]
     used = set(picked.values())
-    extra = tuple(Mode("hydraulic", complex(lam[i]), vec[:4, i])
+    extra = tuple(Mode("hydraulic", complex(lam[i]), shapes[i])
                   for i in np.argsort(np.abs(lam))
                   if i not in used and lam[i].imag >= 0)
     return Modes(*structural, extra=extra)

@@ -26,9 +26,9 @@ from scipy import linalg
 from .errors import ModelError, ParameterError
 from .iso2631 import weighting_abs, weighting_block
 from .params import Vehicle
-from .road import Road, _check_speed, road_block, spectral_matrix
+from .road import Road, check_speed, road_block, spectral_matrix
 from .statespace import ROAD_INPUTS, lti
-from .vehicle import OUTPUTS, check_freqs_hz, output_frf
+from .vehicle import OUTPUTS, check_band, check_freqs_hz, output_frf
 
 __all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle",
            "rms_h2", "band_gramian", "adaptive_quad", "RideRMS", "rms_table", "Simulation",
@@ -38,16 +38,6 @@ __all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "weighte
 RMS_KEYS = ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
             "deflection_left", "deflection_right", "bounce_acc", "roll_acc")
 _WEIGHTED = {"bounce_acc_wk": ("bounce_acc", "Wk"), "roll_acc_we": ("roll_acc", "We")}
-
-
-def _band(band_hz) -> tuple[float, float]:
-    try:
-        lo, hi = (float(x) for x in band_hz)
-    except (TypeError, ValueError):
-        raise ParameterError("band_hz", band_hz, "must be two numbers (low, high) [Hz]") from None
-    if not (0 <= lo < hi) or math.isnan(hi):
-        raise ParameterError("band_hz", band_hz, "must satisfy 0 <= low < high [Hz] (inf allowed)")
-    return lo, hi
 
 
 def response_psd(v: Vehicle, road: Road, speed: float, freqs_hz, method: str = "exact") -> dict:
@@ -175,10 +165,10 @@ def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
     dict
         {name: RMS} in m/s^2, rad/s^2, N, m.
     """
-    lo, hi = _band(band_hz)
+    lo, hi = check_band(band_hz)
     if not math.isfinite(hi):
         raise ParameterError("band_hz", band_hz, "must be finite for quadrature")
-    _check_speed(speed)
+    check_speed(speed)
 
     def integrand(f):
         psd = response_psd(v, road, speed, f, method=method)
@@ -329,7 +319,7 @@ def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.nd
     ModelError
         If A is not Hurwitz (the H2 norm would be infinite).
     """
-    lo, hi = _band(band_hz)
+    lo, hi = check_band(band_hz)
     lam, vec = np.linalg.eig(a)
     if np.max(lam.real) >= 0:
         raise ModelError(f"system is not asymptotically stable (max Re(pole) = "
@@ -435,8 +425,8 @@ def rms_table(vehicles: dict, road: Road, speeds, band_hz=(0.0, 20.0),
     resonances : dict, optional
         {name: [f_hz, ..]} quadrature breakpoints.
     """
-    band = _band(band_hz)
-    speeds = tuple(_check_speed(s) for s in speeds)
+    band = check_band(band_hz)
+    speeds = tuple(check_speed(s) for s in speeds)
     if not speeds:
         raise ParameterError("speeds", speeds, "must hold at least one speed [m/s]")
     values = {}

@@ -29,7 +29,7 @@ from scipy.optimize import least_squares
 from .errors import ModelError, ParameterError
 from .params import _number
 
-__all__ = ["Road", "ISO8608_CLASSES", "coherence", "temporal_psd", "spectral_matrix",
+__all__ = ["Road", "ISO8608_CLASSES", "check_speed", "coherence", "temporal_psd", "spectral_matrix",
            "track_psds", "RoadFilter", "road_filters", "road_block", "profiles"]
 
 #: ISO 8608 road classes: geometric-mean G_d(n0) [m^3] at n0 = 0.1 cycles/m
@@ -124,15 +124,16 @@ def coherence(kappa, track_width: float, w: float) -> np.ndarray:
 
 def temporal_psd(road: Road, freqs_hz, speed: float) -> np.ndarray:
     """One-sided temporal PSD of one track at speed V [m^2/Hz]: G(f / V) / V."""
-    _check_speed(speed)
+    check_speed(speed)
     f = np.asarray(freqs_hz, dtype=float)
     return road.spatial_psd(f / speed) / speed
 
 
-def _check_speed(speed) -> float:
+def check_speed(speed, name: str = "speed") -> float:
+    """Validate a vehicle speed [m/s]: a finite number > 0."""
     if isinstance(speed, bool) or not isinstance(speed, (int, float, np.floating)) \
             or not math.isfinite(speed) or speed <= 0:
-        raise ParameterError("speed", speed, "must be a finite number > 0 [m/s]")
+        raise ParameterError(name, speed, "must be a finite number > 0 [m/s]")
     return float(speed)
 
 
@@ -223,7 +224,7 @@ class RoadFilter:
         PSD with 1/V.  The state vector is a chain of first-order sections
         (each pole with the zero next to it), ordered low to high frequency.
         """
-        v = _check_speed(speed)
+        v = check_speed(speed)
         poles, zeros = np.sort(self.poles) * v, np.sort(self.zeros) * v
         n = poles.size
         a = np.zeros((n, n))
@@ -404,7 +405,7 @@ def profiles(road: Road, track_width: float, speed: float, duration: float, fs: 
     """
     if not isinstance(rng, np.random.Generator):
         raise ParameterError("rng", rng, "must be a numpy.random.Generator (seeded)")
-    v = _check_speed(speed)
+    v = check_speed(speed)
     n = int(round(duration * fs))
     if n < 4:
         raise ParameterError("duration * fs", duration * fs, "must give at least 4 samples")

@@ -20,7 +20,7 @@ from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_st
                         stiffness_matrix, strut_rows)
 from .params import Vehicle
 
-__all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "check_freqs_hz",
+__all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "check_freqs_hz", "check_band",
            "dynamic_stiffness", "road_forcing", "frf", "output_frf", "outputs_from_frf",
            "named_frf"]
 
@@ -45,6 +45,17 @@ def check_freqs_hz(freqs_hz, name: str = "freqs_hz") -> np.ndarray:
     if not np.all(np.isfinite(f)) or np.any(f < 0):
         raise ParameterError(name, freqs_hz, "must be finite and >= 0 [Hz]")
     return f
+
+
+def check_band(band_hz, name: str = "band_hz") -> tuple[float, float]:
+    """Validate a frequency band (low, high) in Hz: 0 <= low < high (high may be inf)."""
+    try:
+        lo, hi = (float(x) for x in band_hz)
+    except (TypeError, ValueError):
+        raise ParameterError(name, band_hz, "must be two numbers (low, high) [Hz]") from None
+    if not (0 <= lo < hi) or np.isnan(hi):
+        raise ParameterError(name, band_hz, "must satisfy 0 <= low < high [Hz], e.g. 0,20")
+    return lo, hi
 
 
 def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:

@@ -127,3 +127,23 @@ def test_fast_laminar_factor_matches_scipy_bessel(angle):
     z = 1j * x[::50]
     np.testing.assert_allclose(el.laminar_factor(x[::50]),
                                -special.jve(0, z) / special.jve(2, z), rtol=1e-11)
+
+
+def test_chain_of_every_element_is_reciprocal_and_matches_explicit_product():
+    car = hisride.typical()
+    c = car.hydraulics.circuits[0]
+    s = 1j * OMEGA
+    a, b, cc, d = el.chain(c.elements, FLUID, s)
+    np.testing.assert_allclose(a * d - b * cc, 1.0, rtol=1e-8)
+    # explicit product of the element matrices
+    total = tuple(np.full(s.shape, v, complex) for v in el.IDENTITY)
+    for e in c.elements:
+        if isinstance(e, hisride.Valve):
+            m = el.valve(e.resistance, s)
+        elif isinstance(e, hisride.Pipe):
+            m = el.pipe(e, FLUID, s)
+        else:
+            m = el.shunt(el.branch_admittance(e, FLUID, s))
+        total = el.multiply(total, m)
+    for x, y in zip((a, b, cc, d), total):
+        np.testing.assert_allclose(x, y, rtol=1e-12)

@@ -183,29 +183,21 @@ def pipe(p: Pipe, fluid: Fluid, s, factor=None) -> Matrix:
 
 
 def _times_element(total: Matrix, element, fluid: Fluid, s, cache: dict) -> Matrix:
-    """total @ T(element); valves and shunts have two trivial entries each."""
+    """total @ T(element); valves and shunts are written out (two trivial entries)."""
     a, b, c, d = total
-    if isinstance(element, Valve):
+    if isinstance(element, Valve):          # @ [[1, R], [0, 1]]
         r = element.resistance
         return (a, a * r + b, c, c * r + d)
-    if isinstance(element, Branch):
+    if isinstance(element, Branch):         # @ [[1, 0], [Y, 1]]
         y = branch_admittance(element, fluid, s, cache)
         return (a + b * y, b, c + d * y, d)
-    return multiply(total, _element(element, fluid, s, cache))
-
-
-def _element(element, fluid: Fluid, s, cache: dict) -> Matrix:
-    if isinstance(element, Valve):
-        return valve(element.resistance, s)
     if isinstance(element, Pipe):
         if element not in cache:
             key = ("friction", element.radius, element.friction)
             if key not in cache and element.friction != "lossless":
                 cache[key] = pipe_friction_factor(element, fluid, np.where(s == 0, 1.0, s))
             cache[element] = pipe(element, fluid, s, cache.get(key))
-        return cache[element]
-    if isinstance(element, Branch):
-        return shunt(branch_admittance(element, fluid, s, cache))
+        return multiply(total, cache[element])
     raise TypeError(f"not a hydraulic element: {element!r}")
 
 
