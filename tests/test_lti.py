@@ -261,3 +261,18 @@ def test_bode_overlay_and_pole_map(fleet, tmp_path):
     assert save(fig, tmp_path / "poles.png").stat().st_size > 5_000
     with pytest.raises(hisride.ParameterError):
         plot_bode_overlay(f, systems, exact, pairs=[("xi_l", "nonexistent")])
+
+
+def test_his_block_is_the_interconnection_of_its_circuits(car):
+    """Per-circuit blocks joined by control.interconnect with summing junctions
+    give the same system as the stacked HIS block."""
+    from hisride.hydraulics.rational import circuit_block
+    h = car.hydraulics
+    blocks = [circuit_block(c, h) for c in h.circuits]
+    sums = [control.summing_junction([f"{c.name}_F_{side}" for c in h.circuits], f"F_{side}")
+            for side in ("l", "r")]
+    joined = control.interconnect(blocks + sums, inplist=["e_l", "e_r", "edot_l", "edot_r"],
+                                  outlist=["F_l", "F_r"], check_unused=False)
+    his = his_block(h)
+    w = 2 * np.pi * np.array([0.2, 1.0, 5.0, 20.0])
+    np.testing.assert_allclose(freqresp(joined, w), freqresp(his, w)[:, :2], rtol=1e-10)

@@ -24,6 +24,12 @@ first moment, which carry the Poiseuille resistance 128 mu L/(pi d^4) and the
   branch misses by 20 % and 60 % (convergence table in the README, bound in
   ``tests/test_lti.py``).
 
+A least-squares fitted bank (free corner frequencies, non-negative residues)
+was tried as the alternative: with three branches per pipe (30 states) it
+reaches 0.36 % on the canonical car but 1.1 % on the long thin lines, so the
+modal bank, which meets both with 34 states and keeps the exact low-frequency
+limits, is the default.
+
 Compressibility is lumped too: each pipe is ``segments`` Pi-sections, half
 its volume at each end of a section; the chambers (V/beta), the accumulators
 (C_a) and the valves (R) are exact lumped elements already.  Nodes without
@@ -47,7 +53,8 @@ from ..params import Branch, Circuit, Fluid, Hydraulics, Pipe, Valve
 from .network import chamber_capacitance, port_areas
 
 __all__ = ["DEFAULT_BRANCHES", "DEFAULT_SEGMENTS", "pipe_branches", "Network",
-           "circuit_network", "his_block", "his_parts", "PRESSURE_UNIT", "FLOW_UNIT"]
+           "circuit_network", "circuit_block", "his_block", "his_parts", "PRESSURE_UNIT",
+           "FLOW_UNIT"]
 
 #: Default number of exact radial-mode branches per pipe (plus one remainder branch).
 DEFAULT_BRANCHES = 3
@@ -291,9 +298,64 @@ def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
     return his_parts(hyd, branches, segments, name)[0]
 
 
+def _circuit_parts(circuit: Circuit, hyd: Hydraulics, branches: int, segments: int):
+    """Scaled (A, B, C, D), state names and inertances of one circuit.
+
+    Inputs [e_l, e_r, edot_l, edot_r]; outputs [F_l, F_r, p_port0, p_port1].
+    """
+    side_index = {"left": 0, "right": 1}
+    net = circuit_network(circuit, hyd, branches, segments)
+    areas = port_areas(circuit, hyd)
+    a, b, c, nd, nb = _network_matrices(net, areas)
+    caps_dyn = np.array(net.caps)[np.array(net.caps) > 0]
+    a_r, b_e, b_edot, c_r, d_e, keep = _eliminate_invariant(a, b, c, caps_dyn, nd)
+    to_side = np.zeros((2, 2))  # port k -> the side of its cylinder
+    force = np.zeros((2, 2))    # F_side = sum over that side's ports of a_k p_k
+    for k, port in enumerate(circuit.ports):
+        to_side[k, side_index[port.side]] = 1.0
+        force[side_index[port.side], k] = areas[k]
+    names = [f"{circuit.name}_p{i}" for i in range(nd)] + [f"{circuit.name}_q{i}" for i in range(nb)]
+    units = np.array([PRESSURE_UNIT] * nd + [FLOW_UNIT] * nb)[keep]
+    big_b = np.hstack([b_e @ to_side, b_edot @ to_side])
+    big_c = np.vstack([force @ c_r, c_r])
+    big_d = np.zeros((4, 4))
+    big_d[:2, :2] = force @ d_e @ to_side
+    big_d[2:, :2] = d_e @ to_side
+    # x_scaled = x / scale: A' = S^-1 A S, B' = S^-1 B, C' = C S.
+    a_s = a_r * units[None, :] / units[:, None]
+    inertance = {f"{circuit.name}_q{i}": lk for i, (_, _, lk, _) in enumerate(net.banks)}
+    return (a_s, big_b / units[:, None], big_c * units[None, :], big_d,
+            [names[i] for i in keep], inertance)
+
+
+_HIS_INPUTS = ["e_l", "e_r", "edot_l", "edot_r"]
+
+
+def circuit_block(circuit: Circuit, hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
+                  segments: int = DEFAULT_SEGMENTS) -> control.StateSpace:
+    """One circuit as a passive LTI block with named signals.
+
+    Inputs ``e_l, e_r, edot_l, edot_r`` (the strut extensions [m] and rates
+    [m/s]); outputs ``<name>_F_l, <name>_F_r`` (this circuit's share of the
+    strut forces [N]) and the pressures of its two chambers
+    ``p_<side>_<chamber>`` [Pa].  The forces of all circuits add up to the
+    strut forces; :func:`his_block` does that sum.
+    """
+    a, b, c, d, states, _ = _circuit_parts(circuit, hyd, branches, segments)
+    outputs = [f"{circuit.name}_F_l", f"{circuit.name}_F_r"] + \
+        [f"p_{p.side}_{p.chamber}" for p in circuit.ports]
+    return control.ss(a, b, c, d, inputs=_HIS_INPUTS, outputs=outputs, states=states,
+                      name=circuit.name)
+
+
 def his_parts(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
               segments: int = DEFAULT_SEGMENTS, name: str = "his"):
     """:func:`his_block` and, per flow state, its inertance.
+
+    The circuits' blocks share the four inputs and their forces add, so the
+    HIS block is their parallel connection, stacked here directly (the same
+    system as ``control.interconnect`` of the :func:`circuit_block` s with a
+    summing junction, tested, at a fraction of the cost).
 
     Returns
     -------
@@ -302,54 +364,24 @@ def his_parts(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
         {state label: L [kg/m^4]} for the branch-flow states; the fluid kinetic
         energy of a state x is L (x * FLOW_UNIT)^2 / 2.
     """
-    side_index = {"left": 0, "right": 1}
-    blocks, state_names, scale, p_names = [], [], [], []
-    inertance = {}
-    for circuit in hyd.circuits:
-        net = circuit_network(circuit, hyd, branches, segments)
-        areas = port_areas(circuit, hyd)
-        a, b, c, nd, nb = _network_matrices(net, areas)
-        caps_dyn = np.array(net.caps)[np.array(net.caps) > 0]
-        a_r, b_e, b_edot, c_r, d_e, keep = _eliminate_invariant(a, b, c, caps_dyn, nd)
-        # Port k belongs to side(k): map the two port inputs onto (left, right).
-        to_side = np.zeros((2, 2))
-        for k, port in enumerate(circuit.ports):
-            to_side[k, side_index[port.side]] = 1.0
-        force = np.zeros((2, 2))   # F_side = sum over ports a_k p_k
-        for k, port in enumerate(circuit.ports):
-            force[side_index[port.side], k] = areas[k]
-        names = [f"{circuit.name}_p{i}" for i in range(nd)] + \
-                [f"{circuit.name}_q{i}" for i in range(nb)]
-        units = [PRESSURE_UNIT] * nd + [FLOW_UNIT] * nb
-        blocks.append((a_r, b_e @ to_side, b_edot @ to_side, c_r, d_e @ to_side, force))
-        state_names += [names[i] for i in keep]
-        for b, (_, _, lk, _) in enumerate(net.banks):
-            inertance[f"{circuit.name}_q{b}"] = lk
-        scale += [units[i] for i in keep]
-        p_names += [f"p_{p.side}_{p.chamber}" for p in circuit.ports]
-    n = sum(blk[0].shape[0] for blk in blocks)
-    n_out = 2 + len(p_names)
+    parts = [_circuit_parts(c, hyd, branches, segments) for c in hyd.circuits]
+    n = sum(p[0].shape[0] for p in parts)
     a_all = np.zeros((n, n))
-    b_all = np.zeros((n, 4))
-    c_all = np.zeros((n_out, n))
-    d_all = np.zeros((n_out, 4))
+    b_all = np.vstack([p[1] for p in parts])
+    c_all = np.zeros((2 + 2 * len(parts), n))
+    d_all = np.zeros((2 + 2 * len(parts), 4))
     at = 0
-    for ci, (a_r, b_e, b_edot, c_r, d_e, force) in enumerate(blocks):
-        m = a_r.shape[0]
-        sl = slice(at, at + m)
-        a_all[sl, sl] = a_r
-        b_all[sl, :2], b_all[sl, 2:] = b_e, b_edot
-        rows = slice(2 + 2 * ci, 4 + 2 * ci)
-        c_all[rows, sl], d_all[rows, :2] = c_r, d_e
-        c_all[:2, sl] += force @ c_r
-        d_all[:2, :2] += force @ d_e
-        at += m
-    scale = np.array(scale)
-    # x_scaled = x / scale: A' = S^-1 A S, B' = S^-1 B, C' = C S.
-    a_s = a_all * scale[None, :] / scale[:, None]
-    b_s = b_all / scale[:, None]
-    c_s = c_all * scale[None, :]
-    outputs = ["F_l", "F_r"] + p_names
-    sys = control.ss(a_s, b_s, c_s, d_all, inputs=["e_l", "e_r", "edot_l", "edot_r"],
-                     outputs=outputs, states=state_names, name=name)
+    for ci, (a, b, c, d, _, _) in enumerate(parts):
+        sl = slice(at, at + a.shape[0])
+        a_all[sl, sl] = a
+        c_all[:2, sl] = c[:2]
+        d_all[:2] += d[:2]
+        c_all[2 + 2 * ci:4 + 2 * ci, sl] = c[2:]
+        d_all[2 + 2 * ci:4 + 2 * ci] = d[2:]
+        at += a.shape[0]
+    outputs = ["F_l", "F_r"] + [f"p_{p.side}_{p.chamber}" for c in hyd.circuits for p in c.ports]
+    states = [s for p in parts for s in p[4]]
+    inertance = {k: v for p in parts for k, v in p[5].items()}
+    sys = control.ss(a_all, b_all, c_all, d_all, inputs=_HIS_INPUTS, outputs=outputs,
+                     states=states, name=name)
     return sys, inertance
