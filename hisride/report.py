@@ -332,6 +332,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
                 "modes_ss_vs_exact": mode_errors(ss_modes, fl.modes),
             },
             "rms": {"quadrature": quad.as_dict(), "h2": h2.as_dict()},
+            "road_filters": _filter_summary(road, v.body.track_width),
             "reading": lines,
             "figures": [p.name for p, _ in figures],
         }
@@ -347,6 +348,14 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return Report(out, files, results, time.perf_counter() - t0)
+
+
+def _filter_summary(road: Road, track_width: float) -> dict:
+    from .road import road_filters
+    f_in, f_anti = road_filters(road, float(track_width))
+    return {"band_cycles_per_m": list(f_in.band), "in_phase_max_error_db": f_in.max_error_db,
+            "anti_phase_max_error_db": f_anti.max_error_db,
+            "states": int(f_in.poles.size + f_anti.poles.size)}
 
 
 def _write_tables(tmp: Path, quad, h2, speeds) -> None:
@@ -392,8 +401,12 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
               [(_NAMES[n], f"{getattr(fl, n).k:.1f}", f"{getattr(fl, n).c:.1f}",
                 f"{getattr(fl, n).residual:.1e}") for n in ("equivalent_bounce", "equivalent_roll")])
     doc.h(2, "RMS ride indices")
+    fs = _filter_summary(road, v.body.track_width)
     doc.p("Quadrature: adaptive Gauss-Kronrod integration of the exact response PSDs. H2: "
-          "band-limited H2 norm of road filters + LTI model + ISO 2631-1 weightings. Change: "
+          "band-limited H2 norm of road filters + LTI model + ISO 2631-1 weightings; the road "
+          f"shaping filters ({fs['states']} states) fit the in-phase and anti-phase road PSDs to "
+          f"{fs['in_phase_max_error_db']:.3f} dB and {fs['anti_phase_max_error_db']:.3f} dB over "
+          f"{fs['band_cycles_per_m'][0]:g}-{fs['band_cycles_per_m'][1]:g} cycles/m. Change: "
           "quadrature RMS against the HIS car at the same speed.")
     rows = []
     for s in speeds:

@@ -47,6 +47,7 @@ def test_results_json_carries_everything(report_dir):
     acc = data["accuracy"]["vehicles"]["his"]
     assert acc["max_rel_err_mag"] <= 0.01 and acc["max_err_phase_deg"] <= 1.0
     assert data["derived"]["his_roll_stiffness"] > data["derived"]["his_bounce_stiffness"]
+    assert data["road_filters"]["in_phase_max_error_db"] < 0.05
     assert len(data["reading"]) >= 9
     assert set(data["figures"]) == {n for n in EXPECTED if n.endswith(".png")}
 
