@@ -23,9 +23,7 @@ from hisride.road import Road  # noqa: E402
 def main():
     fl = hisride.fleet(hisride.typical())
     road, speeds = Road(), (10.0, 30.0)
-    res = {"his": [m.f_hz for m in fl.modes],
-           "equivalent_bounce": [m.f_hz for m in fl.equivalent_bounce.modes],
-           "equivalent_roll": [m.f_hz for m in fl.equivalent_roll.modes]}
+    res = fl.resonances()
     systems = {(n, s): ride_system(v, road, s) for n, v in fl.vehicles.items() for s in speeds}
 
     def h2():

@@ -18,7 +18,7 @@ from .errors import HisrideError, ParameterError
 from .hydraulics.rational import DEFAULT_BRANCHES
 from .io import load_vehicle, typical
 from .mechanics import DOFS
-from .modes import MODE_LABELS, fleet
+from .modes import fleet
 from .vehicle import INPUTS, check_band, check_freqs_hz, frf
 
 __all__ = ["main", "build_parser"]
@@ -50,14 +50,6 @@ def _dump(obj) -> None:
     print(json.dumps(obj, indent=2))
 
 
-def _modes_json(fl) -> dict:
-    out = {"his": fl.modes.as_dict()}
-    for name in ("equivalent_bounce", "equivalent_roll"):
-        eq = getattr(fl, name)
-        out[name] = {"k": eq.k, "c": eq.c, "modes": eq.modes.as_dict()}
-    return out
-
-
 def modal_table(fl) -> str:
     """The modal table of the three vehicles as text."""
     lines = [f"{'vehicle':<18} {'mode':<11} {'f_n [Hz]':>9} {'zeta [-]':>9}"]
@@ -73,21 +65,10 @@ def modal_table(fl) -> str:
     return "\n".join(lines)
 
 
-def _ss_fleet(fl):
-    """The fleet with every mode taken from the LTI models instead."""
-    from dataclasses import replace
-    from .modes import Fleet, equivalents, lti_modes
-    modes = lti_modes(fl.his)
-    eq = {n: replace(e, modes=lti_modes(e.vehicle)) for n, e in equivalents(fl.his, modes).items()}
-    return Fleet(fl.his, modes, eq["equivalent_bounce"], eq["equivalent_roll"])
-
-
 def _cmd_modes(args) -> int:
-    fl = fleet(_vehicle(args))
-    if args.method == "ss":
-        fl = _ss_fleet(fl)
+    fl = fleet(_vehicle(args), method=args.method)
     if args.json:
-        _dump(_modes_json(fl))
+        _dump(fl.as_dict())
     else:
         print(modal_table(fl))
     return 0
@@ -190,10 +171,8 @@ def _cmd_rms(args) -> int:
     speeds = _speeds(args.speed)
     road = _road(args)
     fl = fleet(_vehicle(args))
-    res = {n: [m.f_hz for m in mo] for n, mo in
-           (("his", fl.modes), ("equivalent_bounce", fl.equivalent_bounce.modes),
-            ("equivalent_roll", fl.equivalent_roll.modes))}
-    table = rms_table(fl.vehicles, road, speeds, band, method=args.method, resonances=res)
+    table = rms_table(fl.vehicles, road, speeds, band, method=args.method,
+                      resonances=fl.resonances())
     data = table.as_dict()
     if args.json:
         _dump(data)

@@ -431,11 +431,50 @@ class Fleet:
         return {"his": self.his, "equivalent_bounce": self.equivalent_bounce.vehicle,
                 "equivalent_roll": self.equivalent_roll.vehicle}
 
+    @property
+    def all_modes(self) -> dict:
+        """{vehicle name: Modes} of the three vehicles."""
+        return {"his": self.modes, "equivalent_bounce": self.equivalent_bounce.modes,
+                "equivalent_roll": self.equivalent_roll.modes}
 
-def fleet(v: Vehicle) -> Fleet:
-    """Exact modes of ``v`` and its two equivalent conventional cars."""
-    modes = exact_modes(v)
-    eq = equivalents(v, modes)
+    def resonances(self) -> dict:
+        """{vehicle name: [f_n of each mode, Hz]}: breakpoints for quadrature."""
+        return {n: [m.f_hz for m in mo] for n, mo in self.all_modes.items()}
+
+    def as_dict(self) -> dict:
+        """The JSON form of ``hisride modes --json``."""
+        out = {"his": self.modes.as_dict()}
+        for name in ("equivalent_bounce", "equivalent_roll"):
+            eq = getattr(self, name)
+            out[name] = {"k": eq.k, "c": eq.c, "modes": eq.modes.as_dict()}
+        return out
+
+
+def fleet(v: Vehicle, method: str = "exact", systems: dict | None = None) -> Fleet:
+    """``v`` and its two equivalent conventional cars, with their modes.
+
+    Parameters
+    ----------
+    v : Vehicle
+    method : {"exact", "ss"}
+        ``"exact"``: roots of the exact det D(s); ``"ss"``: poles of the LTI
+        models (:func:`lti_modes`), the equivalents then matching the LTI
+        eigenvalues of the HIS car.
+    systems : dict, optional
+        {"his" | "equivalent_bounce" | "equivalent_roll": LTI model} to reuse
+        with ``method="ss"``.
+    """
+    if method == "exact":
+        modes = exact_modes(v)
+        eq = equivalents(v, modes)
+    elif method == "ss":
+        from dataclasses import replace
+        systems = systems or {}
+        modes = lti_modes(v, systems.get("his"))
+        eq = {n: replace(e, modes=lti_modes(e.vehicle, systems.get(n)))
+              for n, e in equivalents(v, modes).items()}
+    else:
+        raise ParameterError("method", method, "must be 'exact' or 'ss'")
     return Fleet(v, modes, eq["equivalent_bounce"], eq["equivalent_roll"])
 
 

@@ -134,7 +134,7 @@ def plot_bode_overlay(freqs_hz, systems: dict, exact: dict, pairs=BODE_PAIRS):
         if col is None:
             from .errors import ParameterError
             raise ParameterError("pair input", inp, "must be 'xi_l' or 'xi_r'")
-        data, labels, fmts = [], [], []
+        data, labels = [], []
         for name, sys in systems.items():
             st = style(name)
             data.append(_siso(sys, inp, out))

@@ -23,7 +23,7 @@ import shutil
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +32,7 @@ from . import __version__
 from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, accuracy, mode_errors
 from .errors import ParameterError
 from .io import vehicle_to_toml
-from .modes import Fleet, equivalents, fleet, lti_modes
+from .modes import fleet
 from .params import Vehicle
 from .plots import (plot_bode_overlay, plot_displacement_frf, plot_pole_map, plot_response_psd,
                     plot_rms_bars, save)
@@ -202,14 +202,6 @@ def reading(rms: dict, speeds, derived_q: dict) -> list[str]:
     return lines
 
 
-def _modes_dict(fl: Fleet) -> dict:
-    out = {"his": fl.modes.as_dict()}
-    for n in ("equivalent_bounce", "equivalent_roll"):
-        eq = getattr(fl, n)
-        out[n] = {"k": eq.k, "c": eq.c, "modes": eq.modes.as_dict()}
-    return out
-
-
 def _prepare_out(out: Path) -> Path:
     out = Path(out)
     parent = out.resolve().parent
@@ -276,10 +268,8 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         progress("exact modes and equivalent cars")
 
         systems = {n: lti(veh) for n, veh in vehicles.items()}
-        ss_modes = lti_modes(v, systems["his"])
-        ss_fl = Fleet(v, ss_modes, *(
-            replace(e, modes=lti_modes(e.vehicle, systems[n]))
-            for n, e in equivalents(v, ss_modes).items()))
+        ss_fl = fleet(v, method="ss", systems=systems)
+        ss_modes = ss_fl.modes
         acc = {n: accuracy(veh, band, sys=systems[n]) for n, veh in vehicles.items()}
         progress("LTI models, poles and accuracy against the exact model")
 
@@ -295,10 +285,8 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         figures.append((save(fig, tmp / "pole_map.png"), "Poles of the LTI models"))
         progress("Figure 2, Bode overlay and pole map")
 
-        res = {n: [m.f_hz for m in mo] for n, mo in
-               (("his", fl.modes), ("equivalent_bounce", fl.equivalent_bounce.modes),
-                ("equivalent_roll", fl.equivalent_roll.modes))}
-        quad = rms_table(vehicles, road, speeds, band, method="quadrature", resonances=res)
+        quad = rms_table(vehicles, road, speeds, band, method="quadrature",
+                         resonances=fl.resonances())
         progress("RMS by adaptive quadrature of the exact PSDs")
         h2 = rms_table(vehicles, road, speeds, band, method="h2", systems=systems)
         progress("RMS as band-limited H2 norms of the LTI models")
@@ -324,7 +312,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
             "band_hz": list(band),
             "road": road.as_dict(),
             "derived": d,
-            "modes": {"exact": _modes_dict(fl), "ss": _modes_dict(ss_fl)},
+            "modes": {"exact": fl.as_dict(), "ss": ss_fl.as_dict()},
             "accuracy": {
                 "bounds": {"mag": MAG_BOUND, "phase_deg": PHASE_BOUND_DEG},
                 "vehicles": {n: {"n_states": a.n_states, "max_rel_err_mag": a.max_mag,

@@ -22,10 +22,8 @@ SPEEDS = (10.0, 30.0)
 
 @pytest.fixture(scope="module")
 def tables(fleet):
-    res = {"his": [m.f_hz for m in fleet.modes],
-           "equivalent_bounce": [m.f_hz for m in fleet.equivalent_bounce.modes],
-           "equivalent_roll": [m.f_hz for m in fleet.equivalent_roll.modes]}
-    quad = rms_table(fleet.vehicles, ROAD, SPEEDS, method="quadrature", resonances=res)
+    quad = rms_table(fleet.vehicles, ROAD, SPEEDS, method="quadrature",
+                     resonances=fleet.resonances())
     h2 = rms_table(fleet.vehicles, ROAD, SPEEDS, method="h2")
     return quad, h2
 
