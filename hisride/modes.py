@@ -256,8 +256,9 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
         return conventional_modes(v)
     if starts is None:
         starts = {}
+        static = _modes_from_qep(v, *_frozen_qep(v, 0.0))
         for label in MODE_LABELS:
-            guess = _modes_from_qep(v, *_frozen_qep(v, 0.0))[label].pole
+            guess = static[label].pole
             for _ in range(4):
                 guess = _modes_from_qep(v, *_frozen_qep(v, abs(guess)))[label].pole
             starts[label] = guess

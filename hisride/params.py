@@ -422,7 +422,8 @@ class Hydraulics:
     fluid : Fluid
     cylinder_left, cylinder_right : Cylinder
     circuits : tuple of Circuit
-        No chamber may belong to two circuits.
+        No chamber may belong to two circuits; a chamber in no circuit is
+        taken as vented (it carries no pressure and adds no force).
     """
 
     fluid: Fluid
