@@ -17,6 +17,7 @@ units (m/s^2, rad/s^2).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import control
@@ -78,6 +79,13 @@ def weighting_block(name: str, inp: str, out: str) -> control.StateSpace:
     The sections are realised one by one and cascaded, not expanded into one
     high-order polynomial, so the realisation stays well conditioned.
     """
+    a, b, c, d = _cascade(name)
+    return control.ss(a, b, c, d, inputs=[inp], outputs=[out], name=f"{name}_{inp}")
+
+
+@functools.lru_cache(maxsize=None)
+def _cascade(name: str):
+    """(A, B, C, D) of the cascaded sections (computed once per weighting)."""
     a, b, c, d = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.eye(1)
     for section in _sections(name):
         sec = control.ss(section)
@@ -88,7 +96,9 @@ def weighting_block(name: str, inp: str, out: str) -> control.StateSpace:
         b = np.vstack([b, sb @ d])
         c = np.hstack([sd @ c, sc])
         d = sd @ d
-    return control.ss(a, b, c, d, inputs=[inp], outputs=[out], name=f"{name}_{inp}")
+    for m in (a, b, c, d):
+        m.setflags(write=False)  # cached: shared by every block built from it
+    return a, b, c, d
 
 
 def weighting_abs(name: str, freqs_hz) -> np.ndarray:

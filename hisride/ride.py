@@ -27,7 +27,7 @@ from .errors import ModelError, ParameterError
 from .iso2631 import weighting_abs, weighting_block
 from .params import Vehicle
 from .road import Road, check_speed, road_block, spectral_matrix
-from .statespace import ROAD_INPUTS, lti
+from .statespace import ROAD_INPUTS, vehicle_blocks
 from .vehicle import OUTPUTS, check_band, check_freqs_hz, output_frf
 
 __all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle",
@@ -205,10 +205,17 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, **road_fit) -> c
         Inputs ``w_in``, ``w_anti`` (unit-intensity white noise), outputs
         :data:`RMS_KEYS`.
     """
-    blocks = [road_block(road, v.body.track_width, speed, **road_fit), weighted_vehicle(v, sys)]
+    # one flat interconnect (no nesting): it is the expensive step of a design sweep
+    blocks = [road_block(road, v.body.track_width, speed, **road_fit), *_weighted_blocks(v, sys)]
     return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
                                 inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
                                 name=f"ride_{v.name}_{speed:g}", check_unused=False)
+
+
+def _weighted_blocks(v: Vehicle, sys=None) -> list:
+    vehicle = vehicle_blocks(v) if sys is None else [sys]
+    return vehicle + [weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
+                      weighting_block("We", "roll_acc", "roll_acc_we")]
 
 
 def weighted_vehicle(v: Vehicle, sys=None) -> control.StateSpace:
@@ -216,12 +223,10 @@ def weighted_vehicle(v: Vehicle, sys=None) -> control.StateSpace:
 
     Inputs :data:`hisride.statespace.ROAD_INPUTS`, outputs :data:`RMS_KEYS`.
     """
-    vehicle = lti(v) if sys is None else sys
-    blocks = [vehicle, weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
-              weighting_block("We", "roll_acc", "roll_acc_we")]
-    return control.interconnect(blocks, inplist=list(ROAD_INPUTS), outlist=list(RMS_KEYS),
-                                inputs=list(ROAD_INPUTS), outputs=list(RMS_KEYS),
-                                name=f"weighted_{v.name}", check_unused=False)
+    return control.interconnect(_weighted_blocks(v, sys), inplist=list(ROAD_INPUTS),
+                                outlist=list(RMS_KEYS), inputs=list(ROAD_INPUTS),
+                                outputs=list(RMS_KEYS), name=f"weighted_{v.name}",
+                                check_unused=False)
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from .mechanics import DOFS, MECH_OUTPUTS, mechanical_block
 from .params import Vehicle
 from .vehicle import OUTPUTS, check_freqs_hz
 
-__all__ = ["ROAD_INPUTS", "lti", "lti_frf", "freqresp"]
+__all__ = ["ROAD_INPUTS", "lti", "vehicle_blocks", "lti_frf", "freqresp"]
 
 #: Inputs of :func:`lti`: road heights [m] and road velocities [m/s] at the tyres.
 ROAD_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r")
@@ -67,16 +67,26 @@ def lti(v: Vehicle, branches: int = DEFAULT_BRANCHES, segments: int = DEFAULT_SE
     >>> bool(all(control.poles(sys).real < 0))
     True
     """
-    mech = mechanical_block(v)
-    outputs = list(MECH_OUTPUTS)
-    blocks = [mech]
-    if v.hydraulics is not None:
-        his = his_block(v.hydraulics, branches, segments)
-        blocks.append(his)
-        outputs += [s for s in his.output_labels if s.startswith("p_")]
+    blocks = vehicle_blocks(v, branches, segments)
+    outputs = list(MECH_OUTPUTS) + [s for b in blocks[1:] for s in b.output_labels
+                                    if s.startswith("p_")]
     return control.interconnect(blocks, inplist=list(ROAD_INPUTS), outlist=outputs,
                                 inputs=list(ROAD_INPUTS), outputs=outputs,
                                 name=name or v.name, check_unused=False)
+
+
+def vehicle_blocks(v: Vehicle, branches: int = DEFAULT_BRANCHES,
+                   segments: int = DEFAULT_SEGMENTS) -> list:
+    """The named blocks of a vehicle: [mechanics] or [mechanics, hydraulics].
+
+    Joined by signal name (``edot_l`` ... ``F_r``) they make :func:`lti`;
+    pass them with other blocks to one ``control.interconnect`` call to build
+    a larger system without nesting.
+    """
+    blocks = [mechanical_block(v)]
+    if v.hydraulics is not None:
+        blocks.append(his_block(v.hydraulics, branches, segments))
+    return blocks
 
 
 def freqresp(sys: control.StateSpace, omega) -> np.ndarray:
