@@ -222,19 +222,20 @@ def _cmd_report(args) -> int:
 
 def _cmd_vehicle(args) -> int:
     from .io import save_vehicle
-    from .summary import derived, parameter_rows
+    from .summary import derived, derived_unit, parameter_rows
     if args.write:
         path = save_vehicle(typical(), args.write)
         print(f"wrote the canonical vehicle to {path}")
         return 0
     v = load_vehicle(args.show)
-    width = max(len(k) for k, _ in parameter_rows(v))
+    rows = parameter_rows(v)
+    width = max(len(k) for k, _, _ in rows)
     print(f"{args.show}: valid")
-    for k, val in parameter_rows(v):
-        print(f"  {k:<{width}}  {val}")
-    print("derived quantities (SI):")
+    for k, val, unit in rows:
+        print(f"  {k:<{width}}  {val} {unit}".rstrip())
+    print("derived quantities:")
     for k, val in derived(v).items():
-        print(f"  {k:<{width}}  {val:.6g}")
+        print(f"  {k:<{width}}  {val:.6g} {derived_unit(k)}".rstrip())
     return 0
 
 

@@ -30,7 +30,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import ParameterError
-from .params import (Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid,
+from .params import (FIELD_UNITS, Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid,
                      Hydraulics, Pipe, Valve, Vehicle)
 
 if sys.version_info >= (3, 11):
@@ -41,14 +41,9 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 __all__ = ["load_vehicle", "save_vehicle", "vehicle_from_dict", "vehicle_to_toml",
            "typical"]
 
-_UNITS = {
-    "mass": "kg", "roll_inertia": "kg m^2", "half_spacing": "m (b)", "track_width": "m (B)",
-    "unsprung_mass": "kg", "tyre_stiffness": "N/m", "tyre_damping": "N s/m",
-    "spring_stiffness": "N/m", "damper": "N s/m",
-    "density": "kg/m^3", "viscosity": "m^2/s (kinematic)", "bulk_modulus": "Pa (effective)",
-    "bore": "m", "rod": "m", "volume_lower": "m^3 (full-bore chamber)",
-    "volume_upper": "m^3 (annulus chamber)",
-}
+_COMMENTS = {"half_spacing": "(b)", "track_width": "(B)", "viscosity": "(kinematic)",
+             "bulk_modulus": "(effective)", "volume_lower": "(full-bore chamber)",
+             "volume_upper": "(annulus chamber)"}
 
 
 def _table(data, path: str) -> dict:
@@ -216,8 +211,8 @@ def _section(lines: list, header: str, obj) -> None:
     lines.append("")
     lines.append(f"[{header}]")
     for f in dataclasses.fields(obj):
-        unit = _UNITS.get(f.name)
-        comment = f"  # {unit}" if unit else ""
+        unit = FIELD_UNITS.get(f.name)
+        comment = f"  # {unit} {_COMMENTS.get(f.name, '')}".rstrip() if unit else ""
         lines.append(f"{f.name} = {_fmt(getattr(obj, f.name))}{comment}")
 
 

@@ -30,10 +30,21 @@ from .errors import ParameterError
 __all__ = [
     "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics", "Vehicle",
-    "FRICTION_MODELS", "SIDES", "CHAMBERS",
+    "FRICTION_MODELS", "SIDES", "CHAMBERS", "FIELD_UNITS",
 ]
 
 FRICTION_MODELS = ("dissipative", "linear", "lossless")
+
+#: SI unit of every numeric field, by field name.
+FIELD_UNITS = {
+    "mass": "kg", "roll_inertia": "kg m^2", "half_spacing": "m", "track_width": "m",
+    "unsprung_mass": "kg", "tyre_stiffness": "N/m", "tyre_damping": "N s/m",
+    "spring_stiffness": "N/m", "damper": "N s/m",
+    "density": "kg/m^3", "viscosity": "m^2/s", "bulk_modulus": "Pa",
+    "bore": "m", "rod": "m", "volume_lower": "m^3", "volume_upper": "m^3",
+    "resistance": "Pa s/m^3", "length": "m", "diameter": "m",
+    "gas_volume": "m^3", "pressure": "Pa", "polytropic_index": "-",
+}
 SIDES = ("left", "right")
 CHAMBERS = ("lower", "upper")
 

@@ -39,7 +39,7 @@ from .plots import (plot_bode_overlay, plot_displacement_frf, plot_pole_map, plo
 from .ride import RMS_KEYS, response_psd, rms_table
 from .road import Road
 from .statespace import lti
-from .summary import derived, parameter_rows
+from .summary import derived, derived_unit, parameter_rows
 from .vehicle import frf, named_frf
 
 __all__ = ["build_report", "Report", "UNITS", "reading"]
@@ -371,9 +371,10 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
     doc.h(2, "Findings")
     doc.ul(lines)
     doc.h(2, "Vehicle parameters")
-    doc.table(["parameter", "value (SI)"], parameter_rows(v))
+    doc.table(["parameter", "value", "unit"], parameter_rows(v))
     doc.h(2, "Derived quantities")
-    doc.table(["quantity", "value (SI)"], [(k, f"{val:.6g}") for k, val in d.items()])
+    doc.table(["quantity", "value", "unit"],
+              [(k, f"{val:.6g}", derived_unit(k)) for k, val in d.items()])
     doc.h(2, "Modes")
     rows = []
     for name, ex, ss in (("HIS", fl.modes, ss_fl.modes),

@@ -5,9 +5,9 @@ from __future__ import annotations
 import dataclasses
 
 from .hydraulics.network import his_stiffness, total_capacitance
-from .params import Branch, Vehicle
+from .params import FIELD_UNITS, Branch, Port, Vehicle
 
-__all__ = ["derived", "parameter_rows"]
+__all__ = ["derived", "derived_unit", "parameter_rows", "DERIVED_UNITS"]
 
 
 def derived(v: Vehicle) -> dict:
@@ -51,23 +51,40 @@ def derived(v: Vehicle) -> dict:
     return out
 
 
-def parameter_rows(v: Vehicle) -> list[tuple[str, str]]:
-    """(dotted name, value) rows of every parameter of ``v``, in file order."""
-    rows = [("name", v.name)]
+#: SI units of the :func:`derived` quantities, by key prefix.
+DERIVED_UNITS = {"spring_bounce_stiffness": "N/m", "spring_roll_stiffness": "N m/rad",
+                 "area_": "m^2", "circuit_": "m^3/Pa", "his_bounce_stiffness": "N/m",
+                 "his_roll_stiffness": "N m/rad", "his_bounce_roll_coupling": "N/rad",
+                 "roll_stiffness_ratio": "-"}
+
+
+def derived_unit(key: str) -> str:
+    """The SI unit of a :func:`derived` key."""
+    return next((u for k, u in DERIVED_UNITS.items() if key.startswith(k)), "")
+
+
+def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
+    """(dotted name, value, SI unit) of every parameter of ``v``, in file order."""
+    rows = [("name", v.name, "")]
 
     def walk(prefix, obj):
         for f in dataclasses.fields(obj):
             val = getattr(obj, f.name)
+            if isinstance(val, Port):
+                continue
             if dataclasses.is_dataclass(val):
                 walk(f"{prefix}{f.name}.", val)
             elif isinstance(val, tuple):
+                if f.name == "ports":
+                    rows.append((f"{prefix}ports", " <-> ".join(map(str, val)), ""))
+                    continue
                 for i, item in enumerate(val):
-                    if dataclasses.is_dataclass(item):
-                        walk(f"{prefix}{f.name}[{i}].", item)
-                    else:
-                        rows.append((f"{prefix}{f.name}[{i}]", str(item)))
+                    kind = f" ({type(item).__name__.lower()})" if f.name == "elements" else ""
+                    walk(f"{prefix}{f.name}[{i}]{kind}.", item)
+            elif isinstance(val, float):
+                rows.append((f"{prefix}{f.name}", f"{val:.6g}", FIELD_UNITS.get(f.name, "")))
             else:
-                rows.append((f"{prefix}{f.name}", f"{val:.6g}" if isinstance(val, float) else str(val)))
+                rows.append((f"{prefix}{f.name}", str(val), ""))
 
     for part in ("body", "left", "right"):
         walk(f"{part}.", getattr(v, part))
