@@ -101,8 +101,9 @@ def _cmd_frf(args) -> int:
 
 def _band(text: str, name: str = "--band") -> tuple[float, float]:
     vals = _floats(text, name)
-    if len(vals) != 2 or not np.all(np.isfinite(vals)):
-        raise ParameterError(name, text, "must be 'low,high' with 0 <= low < high [Hz], e.g. 0,20")
+    if len(vals) != 2 or not np.isfinite(vals[0]):
+        raise ParameterError(name, text, "must be 'low,high' with 0 <= low < high [Hz], e.g. 0,20 "
+                                         "(high may be inf for --method h2)")
     return check_band(vals, name)
 
 
@@ -204,6 +205,8 @@ def _cmd_report(args) -> int:
     from .report import build_report
     speeds = _speeds([args.speeds])
     band = _band(args.band)
+    if not np.isfinite(band[1]):
+        raise ParameterError("--band", args.band, "must be finite for the report")
     if args.vehicle:
         from pathlib import Path
         vehicle = load_vehicle(args.vehicle)

@@ -26,7 +26,7 @@ from scipy import linalg
 from .errors import ModelError, ParameterError
 from .iso2631 import weighting_abs, weighting_block
 from .params import Vehicle
-from .road import Road, check_speed, road_block, spectral_matrix
+from .road import Road, check_speed, fit_band_for, road_block, spectral_matrix
 from .statespace import ROAD_INPUTS, vehicle_blocks
 from .vehicle import OUTPUTS, check_band, check_freqs_hz, output_frf
 
@@ -167,7 +167,8 @@ def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
     """
     lo, hi = check_band(band_hz)
     if not math.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite for quadrature")
+        raise ParameterError("band_hz", band_hz, "must be finite for quadrature "
+                                                 "(the full-band RMS needs the H2 method)")
     check_speed(speed)
 
     def integrand(f):
@@ -302,6 +303,9 @@ def simulate(v: Vehicle, road: Road, speed: float, duration: float, fs: float,
     return Simulation(t, xi, {k: y[i] for i, k in enumerate(system.output_labels)}, fs)
 
 
+_force_logm = False  # tests set it to exercise the matrix-logarithm path
+
+
 def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.ndarray:
     """Controllability Gramian restricted to a band (Gawronski's frequency-limited Gramian).
 
@@ -310,7 +314,8 @@ def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.nd
 
     with P the full Gramian (A P + P A^T + B B^T = 0); the band [w1, w2]
     gives P(w2) - P(w1).  S is evaluated on the eigenvalues of A (principal
-    logarithm, valid for Hurwitz A).
+    logarithm, valid for Hurwitz A), or by ``scipy.linalg.logm`` when the
+    eigenvectors are ill conditioned (cond > 1e10).
 
     Parameters
     ----------
@@ -333,16 +338,22 @@ def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.nd
     p = 0.5 * (p + p.T)
     if lo == 0 and math.isinf(hi):
         return p
-    vinv = np.linalg.inv(vec)
+    eigen = np.linalg.cond(vec) < 1e10 and not _force_logm
+    vinv = np.linalg.inv(vec) if eigen else None
+    eye = np.eye(a.shape[0])
 
     def s_of(w_hz):
         if w_hz == 0:
             return np.zeros_like(vec)
         if math.isinf(w_hz):
-            return 0.5 * np.eye(a.shape[0])
+            return 0.5 * eye
         w = 2 * math.pi * w_hz
-        d = (1j / (2 * math.pi)) * np.log((lam + 1j * w) / (lam - 1j * w))
-        return (vec * d) @ vinv
+        if eigen:
+            d = (1j / (2 * math.pi)) * np.log((lam + 1j * w) / (lam - 1j * w))
+            return (vec * d) @ vinv
+        # nearly defective A: the matrix logarithm itself
+        ratio = np.linalg.solve((a - 1j * w * eye).T, (a + 1j * w * eye).T).T
+        return (1j / (2 * math.pi)) * linalg.logm(ratio)
 
     s = s_of(hi) - s_of(lo)
     pb = s @ p + p @ s.conj().T
@@ -443,7 +454,7 @@ def rms_table(vehicles: dict, road: Road, speeds, band_hz=(0.0, 20.0),
                                         resonances=(resonances or {}).get(name))
             elif method == "h2":
                 sys = (systems or {}).get(name)
-                per[s] = rms_h2(ride_system(veh, road, s, sys=sys), band)
+                per[s] = rms_h2(ride_system(veh, road, s, sys=sys, **fit_band_for(s, band)), band)
             else:
                 raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
         values[name] = per

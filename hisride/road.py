@@ -29,7 +29,7 @@ from scipy.optimize import least_squares
 from .errors import ModelError, ParameterError
 from .params import _number
 
-__all__ = ["Road", "ISO8608_CLASSES", "check_speed", "coherence", "temporal_psd", "spectral_matrix",
+__all__ = ["Road", "ISO8608_CLASSES", "FIT_BAND", "fit_band_for", "check_speed", "coherence", "temporal_psd", "spectral_matrix",
            "track_psds", "RoadFilter", "road_filters", "road_block", "profiles"]
 
 #: ISO 8608 road classes: geometric-mean G_d(n0) [m^3] at n0 = 0.1 cycles/m
@@ -294,6 +294,31 @@ def _fit(target_psd, band, n_poles: int, n_zeros: int) -> RoadFilter:
 
 #: Default fitted band of the shaping filters [cycles/m]: 0.01-100 Hz at 10 m/s.
 FIT_BAND = (1e-3, 10.0)
+
+
+def fit_band_for(speed: float, band_hz) -> dict:
+    """Fit settings whose spatial band covers ``band_hz`` at ``speed``.
+
+    The default :data:`FIT_BAND` (9 poles, 7 zeros) is kept whenever it spans
+    0.03 Hz (below which the response PSDs, ~f^1.5, carry nothing) to 1.5
+    times the band's upper edge; otherwise the band is widened and two poles
+    and zeros are added per extra decade, keeping the fit error at hundredths
+    of a dB.
+
+    Returns
+    -------
+    dict
+        Keyword arguments for :func:`road_filters` / :func:`road_block`.
+    """
+    v = check_speed(speed)
+    hi = float(band_hz[1])
+    k_lo = min(FIT_BAND[0], 0.03 / v)
+    k_hi = FIT_BAND[1] if not math.isfinite(hi) else max(FIT_BAND[1], 1.5 * hi / v)
+    if (k_lo, k_hi) == FIT_BAND:
+        return {}
+    extra = math.log10(k_hi / k_lo) - math.log10(FIT_BAND[1] / FIT_BAND[0])
+    n_poles = 9 + 2 * math.ceil(extra)
+    return {"band": (k_lo, k_hi), "n_poles": n_poles, "n_zeros": n_poles - 2}
 
 
 @functools.lru_cache(maxsize=32)

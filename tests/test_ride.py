@@ -307,3 +307,25 @@ def test_response_psd_figure(fleet, tmp_path):
     fig, axes = plot_response_psd(f, psds, 10.0)
     assert axes.shape == (2, 2) and len(axes[0, 0].get_lines()) == 3
     assert save(fig, tmp_path / "f3.png").stat().st_size > 10_000
+
+
+def test_band_gramian_logm_path_equals_eigen_path(monkeypatch):
+    import hisride.ride as ride
+    rng = np.random.default_rng(9)
+    a = rng.normal(size=(5, 5)) - 4 * np.eye(5)
+    b = rng.normal(size=(5, 1))
+    eig = band_gramian(a, b, (0.1, 0.9))
+    monkeypatch.setattr(ride, "_force_logm", True)
+    np.testing.assert_allclose(band_gramian(a, b, (0.1, 0.9)), eig, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("speed", [2.0, 60.0])
+def test_h2_refits_the_road_filters_outside_the_default_band(car, speed):
+    """At 2 and 60 m/s the default spatial band does not cover 0-20 Hz; the
+    filters are refitted and H2 still agrees with quadrature."""
+    from hisride.road import fit_band_for
+    assert fit_band_for(speed, (0, 20))
+    h2 = rms_table({"his": car}, ROAD, [speed], method="h2").values["his"][speed]
+    quad = rms_quadrature(car, ROAD, speed)
+    for k in RMS_KEYS:
+        assert h2[k] == pytest.approx(quad[k], rel=0.02)
