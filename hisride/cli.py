@@ -47,7 +47,7 @@ def _vehicle(args):
 
 
 def _dump(obj) -> None:
-    print(json.dumps(obj, indent=2))
+    print(json.dumps(obj, indent=2, allow_nan=False))  # strict JSON: no NaN or Infinity
 
 
 def modal_table(fl) -> str:

@@ -415,8 +415,10 @@ class RideRMS:
     values: dict
 
     def as_dict(self) -> dict:
-        """The JSON form of ``hisride rms --json`` (speed keys as f"{v:g}")."""
-        return {"band_hz": list(self.band_hz), "method": self.method,
+        """The JSON form of ``hisride rms --json`` (speed keys as f"{v:g}";
+        an unbounded band is written with ``null`` as its upper edge)."""
+        band = [b if math.isfinite(b) else None for b in self.band_hz]
+        return {"band_hz": band, "method": self.method,
                 "road": self.road.as_dict(),
                 "vehicles": {name: {f"{s:g}": dict(per[s]) for s in self.speeds}
                              for name, per in self.values.items()}}
