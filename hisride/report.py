@@ -325,7 +325,8 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
             "figures": [p.name for p, _ in figures],
         }
         _write_tables(tmp, quad, h2, speeds)
-        (tmp / "results.json").write_text(json.dumps(results, indent=2), encoding="utf-8")
+        (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
+                                          encoding="utf-8")
         doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {v.name}"), encoding="utf-8")

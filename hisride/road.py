@@ -230,28 +230,23 @@ class RoadFilter:
         a = np.zeros((n, n))
         b = np.zeros((n, 1))
         c = np.zeros((1, n))
-        # section k: (s + z_k)/(s + p_k) for k < n_z, 1/(s + p_k)-like otherwise,
-        # normalised to unit DC gain; y_k = d_k y_{k-1} + c_k x_k
-        # F(p) = gain prod(1 + p/z) / prod(1 + p/p_k): unit-DC-gain sections
+        # F(p) = gain prod(1 + p/z) / prod(1 + p/p_k), as unit-DC-gain sections:
+        # (1 + s/z)/(1 + s/p) = p/z + (p/z)(z - p)/(s + p) while zeros last, then
+        # p/(s + p).  Section k is fed by the output y_{k-1} = prev_c x + prev_d u.
         k_total = self.gain / math.sqrt(v)
-        prev_c = np.zeros(0)
-        prev_d = 1.0
+        prev_c, prev_d = np.zeros(0), 1.0
         for k in range(n):
             p = poles[k]
             if k < zeros.size:
                 z = zeros[k]
-                # (s + z)/(s + p) * p/z = p/z * (1 + (z - p)/(s + p))
-                sec_b, sec_c, sec_d = 1.0, p / z * (z - p), p / z
+                sec_c, sec_d = p / z * (z - p), p / z
             else:
-                sec_b, sec_c, sec_d = 1.0, p, 0.0
+                sec_c, sec_d = p, 0.0
             a[k, k] = -p
-            # input of section k is the previous output: y_{k-1} = prev_c x + prev_d u
-            a[k, :k] = sec_b * prev_c
-            b[k, 0] = sec_b * prev_d
-            new_c = np.zeros(k + 1)
-            new_c[:k] = sec_d * prev_c
-            new_c[k] = sec_c
-            prev_c, prev_d = new_c, sec_d * prev_d
+            a[k, :k] = prev_c
+            b[k, 0] = prev_d
+            prev_c = np.append(sec_d * prev_c, sec_c)
+            prev_d = sec_d * prev_d
         c[0, :] = prev_c * k_total
         if prev_d != 0:
             raise ModelError("a road filter must be strictly proper")
