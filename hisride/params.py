@@ -511,14 +511,15 @@ class Vehicle:
             return True
         if h.cylinder_left != h.cylinder_right:
             return False
-        flip = {"left": "right", "right": "left"}
-        mirrored = {frozenset((Port(flip[p.side], p.chamber) for p in c.ports)): c.elements
-                    for c in h.circuits}
-        for c in h.circuits:
-            el = mirrored.get(frozenset(c.ports))
-            if el is None or (el != c.elements and el != c.elements[::-1]):
-                return False
-        return True
+        # An oriented chain: (port, elements..., port), equal to its reverse read backwards.
+        def chains(circuits):
+            out = set()
+            for c in circuits:
+                out.add((c.ports[0], c.elements, c.ports[1]))
+                out.add((c.ports[1], c.elements[::-1], c.ports[0]))
+            return out
+
+        return chains(h.circuits) == chains(self.mirrored().hydraulics.circuits)
 
     def mirrored(self) -> "Vehicle":
         """The left-right mirror image: sides swapped, theta reversed."""

@@ -58,17 +58,50 @@ def check_band(band_hz, name: str = "band_hz") -> tuple[float, float]:
     return lo, hi
 
 
-def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:
-    """Exact dynamic stiffness D(s), shape (n, 4, 4), for Laplace values s [rad/s]."""
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
-    # One (n, k) @ (k, 16) product builds all of D: [s^2, s, 1, kv] @ [M; C; K; W (x) W].
+def _stiffness_terms(v: Vehicle, s):
+    """D(s) as ``basis @ mats``: [s^2, s, 1, kv] (n, k) times [M; C; K; W (x) W] (k, 16)."""
     basis = [s ** 2, s, np.ones_like(s)]
     mats = [mass_matrix(v).reshape(1, 16), damping_matrix(v).reshape(1, 16),
             stiffness_matrix(v).reshape(1, 16)]
     if v.hydraulics is not None:
         kv, kron = his_factors(v.hydraulics, v.body.half_spacing, s)
-        return (np.column_stack(basis + [kv]) @ np.concatenate(mats + [kron])).reshape(-1, 4, 4)
-    return (np.column_stack(basis) @ np.concatenate(mats).astype(complex)).reshape(-1, 4, 4)
+        return np.column_stack(basis + [kv]), np.concatenate(mats + [kron])
+    return np.column_stack(basis), np.concatenate(mats).astype(complex)
+
+
+def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:
+    """Exact dynamic stiffness D(s), shape (n, 4, 4), for Laplace values s [rad/s]."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    basis, mats = _stiffness_terms(v, s)
+    return (basis @ mats).reshape(-1, 4, 4)   # one BLAS call for all frequencies
+
+
+# Y = P q with q = [w_s, y, w_a, theta], w_s = (y_wl + y_wr)/2, w_a = (y_wl - y_wr)/2:
+# for a mirror-symmetric car P^T D P is block diagonal (bounce block, roll block).
+_P = np.array([[1.0, 0, 1, 0], [1, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+# columns of vec(P^T X P) for the two diagonal blocks, as a (16, 8) map
+_BLOCKS = np.einsum("ia,jb->ijab", _P, _P).reshape(16, 16)[:, [0, 1, 4, 5, 10, 11, 14, 15]]
+
+
+def _symmetric_solve(v: Vehicle, s) -> np.ndarray:
+    """T = D^-1 F for a mirror-symmetric car: two 2x2 solves (Cramer) per frequency."""
+    basis, mats = _stiffness_terms(v, s)
+    blk = basis @ (mats @ _BLOCKS)                        # (n, 8): the two 2x2 blocks
+    tyre = v.left.tyre_stiffness + s * v.left.tyre_damping  # = right side (symmetric)
+    # P^T F: the forcing enters q0 = w_s-row as (t, t) and q2 = w_a-row as (t, -t)
+    t_q = np.empty((s.size, 4, 2), dtype=complex)
+    for k, sign in ((0, 1.0), (1, -1.0)):
+        a, b, c, d = blk[:, 4 * k:4 * k + 4].T
+        det = a * d - b * c
+        for col, r0 in ((0, tyre), (1, sign * tyre)):     # rhs = (r0, 0) per input
+            t_q[:, 2 * k, col] = d * r0 / det
+            t_q[:, 2 * k + 1, col] = -c * r0 / det
+    t = np.empty_like(t_q)                                # Y = P q
+    t[:, 0] = t_q[:, 0] + t_q[:, 2]
+    t[:, 1] = t_q[:, 0] - t_q[:, 2]
+    t[:, 2] = t_q[:, 1]
+    t[:, 3] = t_q[:, 3]
+    return t
 
 
 def road_forcing(v: Vehicle, s) -> np.ndarray:
@@ -80,6 +113,8 @@ def road_forcing(v: Vehicle, s) -> np.ndarray:
 def _exact_frf(v: Vehicle, freqs_hz) -> tuple[np.ndarray, np.ndarray]:
     f = check_freqs_hz(freqs_hz)
     s = 2j * np.pi * f
+    if v.is_symmetric:  # bounce/roll decoupling: the fast path
+        return s, _symmetric_solve(v, s)
     return s, np.linalg.solve(dynamic_stiffness(v, s), road_forcing(v, s))
 
 

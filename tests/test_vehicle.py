@@ -111,3 +111,23 @@ def test_bad_frequencies_raise(car, bad):
 def test_unknown_method_raises(car):
     with pytest.raises(hisride.ParameterError, match="method"):
         hisride.frf(car, [1.0], method="magic")
+
+
+def test_symmetry_needs_the_mirrored_orientation_of_each_chain(car):
+    """Circuit B reversed end to end is not the mirror of circuit A when the
+    two pipes differ: the fast symmetric path must not be taken."""
+    import dataclasses
+    h = car.hydraulics
+    a, b = h.circuits
+    els = list(a.elements)
+    els[1] = dataclasses.replace(els[1], length=2.0)          # A: 2 m pipe at left.lower
+    a2 = dataclasses.replace(a, elements=tuple(els))
+    b_mirror = dataclasses.replace(b, elements=tuple(els))    # the true mirror of A
+    b_reversed = dataclasses.replace(b, elements=tuple(els[::-1]))
+    sym = dataclasses.replace(car, hydraulics=dataclasses.replace(h, circuits=(a2, b_mirror)))
+    asym = dataclasses.replace(car, hydraulics=dataclasses.replace(h, circuits=(a2, b_reversed)))
+    assert sym.is_symmetric and not asym.is_symmetric
+    for v in (sym, asym):
+        s = 2j * np.pi * F
+        general = np.linalg.solve(dynamic_stiffness(v, s), hisride.vehicle.road_forcing(v, s))
+        np.testing.assert_allclose(hisride.frf(v, F), general, rtol=1e-10, atol=1e-14)
