@@ -158,7 +158,7 @@ def _pct(a: float, b: float) -> float:
     return 100.0 * (a / b - 1.0)
 
 
-def reading(rms: dict, speeds, derived_q: dict) -> list[str]:
+def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car") -> list[str]:
     """Plain-language findings computed from the RMS table (no fixed text).
 
     Parameters
@@ -168,6 +168,8 @@ def reading(rms: dict, speeds, derived_q: dict) -> list[str]:
     speeds : sequence of float
     derived_q : dict
         :func:`hisride.summary.derived` of the HIS car.
+    subject : str
+        How to name the subject car ("HIS car", or "car" for a conventional one).
     """
     lines = []
     if "his_roll_stiffness" in derived_q:
@@ -184,7 +186,7 @@ def reading(rms: dict, speeds, derived_q: dict) -> list[str]:
             others = [n for n in vals if n != "his"]
             rel = ", ".join(f"{_pct(his, vals[n]):+.1f} % vs {_NAMES.get(n, n)}" for n in others)
             lines.append(f"{label[0].upper() + label[1:]} at {s:g} m/s: best {_NAMES.get(best, best)}, "
-                         f"worst {_NAMES.get(worst, worst)}; the HIS car is {rel}.")
+                         f"worst {_NAMES.get(worst, worst)}; the {subject} is {rel}.")
     if {"his", "equivalent_roll", "equivalent_bounce"} <= set(rms):
         s0 = speeds[0]
         d_ride = _pct(rms["his"][s0]["bounce_acc_wk"], rms["equivalent_roll"][s0]["bounce_acc_wk"])
@@ -194,11 +196,11 @@ def reading(rms: dict, speeds, derived_q: dict) -> list[str]:
                    "suspension" if d_ride < 0 else
                    "does not ride better than a conventional car of the same roll mode")
         lines.append(
-            f"Against the conventional car with the same roll mode (equivalent roll), the HIS car "
+            f"Against the conventional car with the same roll mode (equivalent roll), the {subject} "
             f"changes weighted bounce acceleration by {d_ride:+.1f} % and tyre force by "
             f"{d_tyre:+.1f} % at {s0:g} m/s; against the soft car with the same bounce mode its "
-            f"weighted bounce acceleration differs by {d_soft:+.1f} %. On these numbers the HIS "
-            f"{verdict}.")
+            f"weighted bounce acceleration differs by {d_soft:+.1f} %. On these numbers the "
+            f"{subject} {verdict}.")
     return lines
 
 
@@ -303,7 +305,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
                         "RMS of the four indices relative to the HIS car"))
         progress("Figures 3 and 4 (response PSDs) and the RMS bar chart")
 
-        lines = reading(quad.values, speeds, d)
+        lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car")
         results = {
             "hisride_version": __version__,
             "vehicle": v.name,
