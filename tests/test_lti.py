@@ -276,3 +276,9 @@ def test_his_block_is_the_interconnection_of_its_circuits(car):
     his = his_block(h)
     w = 2 * np.pi * np.array([0.2, 1.0, 5.0, 20.0])
     np.testing.assert_allclose(freqresp(joined, w), freqresp(his, w)[:, :2], rtol=1e-10)
+
+
+def test_freqresp_falls_back_for_a_defective_matrix():
+    jordan = control.ss([[-1.0, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    w = np.array([0.1, 1.0, 10.0])
+    np.testing.assert_allclose(freqresp(jordan, w)[:, 0, 0], 1 / (1j * w + 1) ** 2, rtol=1e-10)
