@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import ModelError, ParameterError
 from .hydraulics.network import his_factors
 from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_stiffness,
                         stiffness_matrix, strut_rows)
@@ -113,9 +113,19 @@ def road_forcing(v: Vehicle, s) -> np.ndarray:
 def _exact_frf(v: Vehicle, freqs_hz) -> tuple[np.ndarray, np.ndarray]:
     f = check_freqs_hz(freqs_hz)
     s = 2j * np.pi * f
-    if v.is_symmetric:  # bounce/roll decoupling: the fast path
-        return s, _symmetric_solve(v, s)
-    return s, np.linalg.solve(dynamic_stiffness(v, s), road_forcing(v, s))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        try:
+            if v.is_symmetric:  # bounce/roll decoupling: the fast path
+                t = _symmetric_solve(v, s)
+            else:
+                t = np.linalg.solve(dynamic_stiffness(v, s), road_forcing(v, s))
+        except np.linalg.LinAlgError:
+            t = np.full((s.size, 4, 2), np.nan)
+    bad = ~np.all(np.isfinite(t), axis=(1, 2))
+    if np.any(bad):
+        raise ModelError(f"the dynamic stiffness is singular at f = {f[bad][0]:g} Hz "
+                         "(an undamped resonance exactly on the grid): move the grid or add damping")
+    return s, t
 
 
 def frf(v: Vehicle, freqs_hz, method: str = "exact") -> np.ndarray:

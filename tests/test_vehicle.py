@@ -131,3 +131,19 @@ def test_symmetry_needs_the_mirrored_orientation_of_each_chain(car):
         s = 2j * np.pi * F
         general = np.linalg.solve(dynamic_stiffness(v, s), hisride.vehicle.road_forcing(v, s))
         np.testing.assert_allclose(hisride.frf(v, F), general, rtol=1e-10, atol=1e-14)
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_singular_dynamic_stiffness_raises_instead_of_returning_inf(car, monkeypatch, symmetric):
+    import hisride.vehicle as vm
+    from variants import asymmetric
+    v = car if symmetric else asymmetric(car)
+    real = vm._stiffness_terms
+
+    def singular(veh, s):
+        basis, mats = real(veh, s)
+        return basis * 0, mats
+
+    monkeypatch.setattr(vm, "_stiffness_terms", singular)
+    with pytest.raises(hisride.ModelError, match="singular at f = 1 Hz"):
+        hisride.frf(v, [1.0, 2.0])
