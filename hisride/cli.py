@@ -313,6 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Entry point of the ``hisride`` console script; returns the exit status."""
+    import matplotlib
+    matplotlib.use("Agg")  # the CLI only writes files; never open a window
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -28,12 +28,8 @@ _DOF_TITLES = {"y_wl": "left wheel  |y_wl / xi| [m/m]",
 
 
 def _pyplot():
-    import matplotlib
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        try:
-            matplotlib.use("Agg")
-        except Exception:  # pragma: no cover - a GUI backend already in use
-            pass
+    # The user's backend is left alone (the CLI and the examples choose Agg);
+    # importing pyplot lazily keeps ``import hisride`` free of it.
     import matplotlib.pyplot as plt
     return plt
 
