@@ -150,8 +150,8 @@ def vehicle_from_dict(data: dict) -> Vehicle:
                                      err.value, err.allowed) from None
             raise
     name = data["name"]
-    if not isinstance(name, str) or not name:
-        raise ParameterError("name", name, "must be a non-empty string")
+    if not isinstance(name, str) or not name or not name.isprintable():
+        raise ParameterError("name", name, "must be a non-empty printable string")
     return Vehicle(name, _build(Body, data["body"], "body"),
                    _build(Corner, data["left"], "left"),
                    _build(Corner, data["right"], "right"), hyd)
@@ -207,11 +207,11 @@ def _inline(obj) -> str:
     return f'{{type = "{kind}", {body}}}'
 
 
-def _section(lines: list, header: str, obj) -> None:
+def _section(lines: list, header: str, obj, comments: bool) -> None:
     lines.append("")
     lines.append(f"[{header}]")
     for f in dataclasses.fields(obj):
-        unit = FIELD_UNITS.get(f.name)
+        unit = FIELD_UNITS.get(f.name) if comments else None
         comment = f"  # {unit} {_COMMENTS.get(f.name, '')}".rstrip() if unit else ""
         lines.append(f"{f.name} = {_fmt(getattr(obj, f.name))}{comment}")
 
@@ -225,14 +225,14 @@ def vehicle_to_toml(vehicle: Vehicle, comments: bool = True) -> str:
                   "# Valve resistance in Pa s/m^3; accumulator gas volume at the mean",
                   "# pressure [m^3], mean pressure [Pa], polytropic index [-]."]
     lines.append(f"name = {_fmt(vehicle.name)}")
-    _section(lines, "body", vehicle.body)
-    _section(lines, "left", vehicle.left)
-    _section(lines, "right", vehicle.right)
+    _section(lines, "body", vehicle.body, comments)
+    _section(lines, "left", vehicle.left, comments)
+    _section(lines, "right", vehicle.right, comments)
     h = vehicle.hydraulics
     if h is not None:
-        _section(lines, "hydraulics.fluid", h.fluid)
-        _section(lines, "hydraulics.cylinders.left", h.cylinder_left)
-        _section(lines, "hydraulics.cylinders.right", h.cylinder_right)
+        _section(lines, "hydraulics.fluid", h.fluid, comments)
+        _section(lines, "hydraulics.cylinders.left", h.cylinder_left, comments)
+        _section(lines, "hydraulics.cylinders.right", h.cylinder_right, comments)
         for c in h.circuits:
             lines.append("")
             if comments:
@@ -244,8 +244,6 @@ def vehicle_to_toml(vehicle: Vehicle, comments: bool = True) -> str:
             lines.append("elements = [")
             lines += [f"  {_inline(e)}," for e in c.elements]
             lines.append("]")
-    if not comments:
-        lines = [ln.split("  #")[0] for ln in lines]
     return "\n".join(lines) + "\n"
 
 

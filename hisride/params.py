@@ -406,8 +406,8 @@ class Circuit:
     elements: tuple
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            raise ParameterError("Circuit.name", self.name, "must be a non-empty string")
+        if not isinstance(self.name, str) or not self.name or not self.name.isprintable():
+            raise ParameterError("Circuit.name", self.name, "must be a non-empty printable string")
         ports = tuple(Port.parse(p) if isinstance(p, str) else p for p in self.ports)
         if len(ports) != 2 or not all(isinstance(p, Port) for p in ports):
             raise ParameterError("Circuit.ports", self.ports, "must be two Ports")
@@ -484,8 +484,8 @@ class Vehicle:
     hydraulics: Hydraulics | None = None
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            raise ParameterError("Vehicle.name", self.name, "must be a non-empty string")
+        if not isinstance(self.name, str) or not self.name or not self.name.isprintable():
+            raise ParameterError("Vehicle.name", self.name, "must be a non-empty printable string")
         _instance(self, "body", Body)
         _instance(self, "left", Corner)
         _instance(self, "right", Corner)

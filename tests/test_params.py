@@ -63,6 +63,7 @@ def test_shipped_preset_is_the_canonical_car():
     (lambda: Circuit("A", ("left.lower", "right.upper"), ()), "Circuit.elements"),
     (lambda: Circuit("A", ("left.lower", "left.lower"), (Valve(1e8),)), "Circuit.ports"),
     (lambda: Circuit("A", ("left.lower", "right.upper"), (1.0,)), "Circuit.elements[0]"),
+    (lambda: Circuit("A\nB", ("left.lower", "right.upper"), (Valve(1e8),)), "Circuit.name"),
 ])
 def test_bad_parameters_raise_parameter_error(build, field):
     with pytest.raises(hisride.ParameterError) as info:
@@ -125,3 +126,10 @@ def test_symmetry_detection(car):
     heavy = dataclasses.replace(car, left=dataclasses.replace(car.left, unsprung_mass=50.0))
     assert not heavy.is_symmetric
     assert heavy.mirrored().right.unsprung_mass == 50.0
+
+
+def test_toml_without_comments_and_odd_names(car, tmp_path):
+    odd = car.conventional(2e4, 1e3, name='a  # "quoted" name')
+    text = vehicle_to_toml(odd, comments=False)
+    assert "# kg" not in text
+    assert hisride.load_vehicle(hisride.save_vehicle(odd, tmp_path / "o.toml", comments=False)) == odd
