@@ -158,7 +158,8 @@ def _pct(a: float, b: float) -> float:
     return 100.0 * (a / b - 1.0)
 
 
-def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car") -> list[str]:
+def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car",
+            sides=("left",)) -> list[str]:
     """Plain-language findings computed from the RMS table (no fixed text).
 
     Parameters
@@ -170,14 +171,21 @@ def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car") -> lis
         :func:`hisride.summary.derived` of the HIS car.
     subject : str
         How to name the subject car ("HIS car", or "car" for a conventional one).
+    sides : sequence of {"left", "right"}
+        Sides whose tyre force and deflection are read (both for an
+        asymmetric car).
     """
     lines = []
+    names = {k: v for k, v in _INDEX_NAMES.items() if not k.endswith("_left")}
+    for side in sides:
+        names[f"tyre_force_{side}"] = f"road holding (dynamic tyre force, {side})"
+        names[f"deflection_{side}"] = f"working space (suspension deflection, {side})"
     if "his_roll_stiffness" in derived_q:
         lines.append(
             f"The HIS adds {derived_q['his_roll_stiffness']:.0f} N m/rad of static roll stiffness "
             f"({derived_q.get('roll_stiffness_ratio_his_to_springs', float('nan')):.2f} times "
             f"that of the springs) but only {derived_q['his_bounce_stiffness']:.0f} N/m in bounce.")
-    for key, label in _INDEX_NAMES.items():
+    for key, label in names.items():
         for s in speeds:
             vals = {n: rms[n][s][key] for n in rms}
             best = min(vals, key=vals.get)
@@ -305,7 +313,8 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
                         "RMS of the four indices relative to the HIS car"))
         progress("Figures 3 and 4 (response PSDs) and the RMS bar chart")
 
-        lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car")
+        lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car",
+                        ("left",) if v.is_symmetric else ("left", "right"))
         results = {
             "hisride_version": __version__,
             "vehicle": v.name,

@@ -282,3 +282,24 @@ def test_freqresp_falls_back_for_a_defective_matrix():
     jordan = control.ss([[-1.0, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
     w = np.array([0.1, 1.0, 10.0])
     np.testing.assert_allclose(freqresp(jordan, w)[:, 0, 0], 1 / (1j * w + 1) ** 2, rtol=1e-10)
+
+
+def test_other_arrangement_is_configuration_not_code(car):
+    """Accumulators at both ends, one behind a pipe: the exact static limit,
+    passivity, and the LTI model's accuracy hold for this circuit too."""
+    from variants import two_accumulators
+    from hisride.hydraulics.network import his_stiffness, total_capacitance
+    v = two_accumulators(car)
+    h = v.hydraulics
+    cap = total_capacitance(h.circuits[0], h)
+    acc = 0.4e-3 / (1.4 * 1.5e6)
+    pipes = (np.pi * 0.012 ** 2 / 4 * 0.3 + np.pi * 0.02 ** 2 / 4 * 2.0) / 1.5e9
+    assert cap == pytest.approx(2 * acc + pipes + (2.0e-4 + 1.5e-4) / 1.5e9, rel=1e-12)
+    cyl, b = h.cylinder_left, v.body.half_spacing
+    k0 = his_stiffness(h, b, [0.0])[0].real
+    assert k0[3, 3] == pytest.approx(2 * b ** 2 * (cyl.area_lower + cyl.area_upper) ** 2 / cap)
+    acc_err = accuracy(v, (0.0, 20.0))
+    assert acc_err.max_mag <= 0.01 and acc_err.max_phase_deg <= 1.0
+    exact, ss = hisride.exact_modes(v), lti_modes(v)
+    for label in ("bounce", "roll"):
+        assert abs(ss[label].f_hz / exact[label].f_hz - 1) < 0.005

@@ -31,3 +31,17 @@ def asymmetric(car):
         left=dataclasses.replace(car.left, unsprung_mass=52.0),
         right=dataclasses.replace(car.right, tyre_stiffness=170e3, spring_stiffness=19e3),
         hydraulics=hyd)
+
+
+def two_accumulators(car):
+    """Another arrangement, as data: an accumulator at each end of every circuit,
+    one reached through a short pipe, and a single 2 m line between them:
+    chamber | Rc | (Ra + pipe + acc) | pipe | (Ra + acc) | Rc | chamber."""
+    h = car.hydraulics
+    acc = hisride.Accumulator(0.4e-3, 1.5e6, 1.4)
+    near = hisride.Branch(acc, (hisride.Valve(1.2e8), hisride.Pipe(0.3, 0.012)))
+    far = hisride.Branch(acc, (hisride.Valve(1.2e8),))
+    elements = (hisride.Valve(1.5e8), near, hisride.Pipe(2.0, 0.02), far, hisride.Valve(1.5e8))
+    circuits = tuple(dataclasses.replace(c, elements=elements) for c in h.circuits)
+    return dataclasses.replace(car, name="two-accumulators",
+                               hydraulics=dataclasses.replace(h, circuits=circuits))

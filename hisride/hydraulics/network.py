@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..mechanics import strut_rows
 from ..params import Branch, Circuit, Hydraulics, Pipe
 from .elements import chain
@@ -117,7 +118,8 @@ def port_impedance(circuit: Circuit, hyd: Hydraulics, s) -> np.ndarray:
     """Port impedance Z(s) [Pa s/m^3], shape (n, 2, 2); s must be non-zero."""
     s = np.atleast_1d(np.asarray(s, dtype=complex))
     if np.any(s == 0):
-        raise ValueError("port_impedance has a pole at s = 0; use volume_stiffness")
+        raise ParameterError("s", 0, "must be non-zero: Z(s) has a pole at s = 0 "
+                                     "(volume_stiffness gives s Z(s), finite there)")
     return volume_stiffness(circuit, hyd, s) / s[:, None, None]
 
 
