@@ -303,3 +303,12 @@ def test_other_arrangement_is_configuration_not_code(car):
     exact, ss = hisride.exact_modes(v), lti_modes(v)
     for label in ("bounce", "roll"):
         assert abs(ss[label].f_hz / exact[label].f_hz - 1) < 0.005
+
+
+def test_lumped_network_converges_to_the_transfer_matrix_model(car):
+    """Two independent formulations of the same physics: the rational RLC
+    network (modal pipe branches, Pi-sections, state space) and the exact
+    transfer-matrix model (Bessel functions, cosh/sinh) agree to 2e-5 over
+    0-50 Hz once the network is refined (12 branches, 4 sections per pipe)."""
+    acc = accuracy(car, (0.0, 50.0), n_freq=801, branches=12, segments=4)
+    assert acc.max_mag < 1e-4 and acc.max_phase_deg < 0.01
