@@ -84,3 +84,14 @@ def test_report_writes_the_frf_figure(capsys, tmp_path):
     code, out, _ = run(capsys, "report", "--out", str(tmp_path / "r"))
     assert code == 0
     assert (tmp_path / "r" / "figure2_frf.png").stat().st_size > 10_000
+
+
+def test_python_dash_m(tmp_path):
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, "-m", "hisride", "weighting", "Wk", "--freqs", "1",
+                           "--json"], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0 and json.loads(proc.stdout)["freqs_hz"] == [1.0]
+    proc = subprocess.run([sys.executable, "-m", "hisride", "rms", "--speed", "0"],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
