@@ -217,7 +217,18 @@ def _section(lines: list, header: str, obj, comments: bool) -> None:
 
 
 def vehicle_to_toml(vehicle: Vehicle, comments: bool = True) -> str:
-    """The TOML text of ``vehicle`` (the inverse of :func:`vehicle_from_dict`)."""
+    """The TOML text of ``vehicle`` (the inverse of :func:`vehicle_from_dict`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    comments : bool
+        Annotate every number with its SI unit (default True).
+
+    Returns
+    -------
+    str
+    """
     lines = []
     if comments:
         lines += ["# hisride vehicle file. Every number is SI: kg, m, s, Pa, m^3.",
@@ -248,7 +259,24 @@ def vehicle_to_toml(vehicle: Vehicle, comments: bool = True) -> str:
 
 
 def save_vehicle(vehicle: Vehicle, path, comments: bool = True) -> Path:
-    """Write ``vehicle`` to the TOML file ``path``; returns the path."""
+    """Write ``vehicle`` to the TOML file ``path``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    path : str or path-like
+    comments : bool
+        Annotate every number with its SI unit (default True).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be written.
+    """
     path = Path(path)
     try:
         path.write_text(vehicle_to_toml(vehicle, comments), encoding="utf-8")

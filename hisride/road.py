@@ -123,7 +123,21 @@ def coherence(kappa, track_width: float, w: float) -> np.ndarray:
 
 
 def temporal_psd(road: Road, freqs_hz, speed: float) -> np.ndarray:
-    """One-sided temporal PSD of one track at speed V [m^2/Hz]: G(f / V) / V."""
+    """One-sided temporal PSD of one track at speed V: G(f / V) / V.
+
+    Parameters
+    ----------
+    road : Road
+    freqs_hz : array_like
+        Frequencies f [Hz].
+    speed : float
+        Vehicle speed V [m/s].
+
+    Returns
+    -------
+    ndarray
+        [m^2/Hz]; infinite at f = 0 (the single-slope spectrum diverges).
+    """
     check_speed(speed)
     f = np.asarray(freqs_hz, dtype=float)
     return road.spatial_psd(f / speed) / speed
@@ -138,10 +152,25 @@ def check_speed(speed, name: str = "speed") -> float:
 
 
 def spectral_matrix(road: Road, freqs_hz, speed: float, track_width: float) -> np.ndarray:
-    """The 2x2 one-sided road spectral matrix S_xi of eq. (2), shape (n, 2, 2) [m^2/Hz].
+    """The 2x2 one-sided road spectral matrix S_xi of eq. (2).
 
     S_xi = G(f) [[1, gamma], [gamma, 1]]: equal direct spectra (homogeneity)
     and a real cross-spectrum fixed by the track width (isotropy).
+
+    Parameters
+    ----------
+    road : Road
+    freqs_hz : array_like
+        Frequencies [Hz].
+    speed : float
+        Vehicle speed [m/s].
+    track_width : float
+        Track separation B [m].
+
+    Returns
+    -------
+    ndarray, shape (n, 2, 2)
+        [m^2/Hz], rows and columns (left, right).
     """
     f = np.asarray(freqs_hz, dtype=float)
     g = temporal_psd(road, f, speed)

@@ -70,7 +70,19 @@ def _stiffness_terms(v: Vehicle, s):
 
 
 def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:
-    """Exact dynamic stiffness D(s), shape (n, 4, 4), for Laplace values s [rad/s]."""
+    """Exact dynamic stiffness D(s) = s^2 M + s C + K + K_his(s) (eq. 5).
+
+    Parameters
+    ----------
+    v : Vehicle
+    s : array_like of complex, shape (n,)
+        Laplace variable [rad/s].
+
+    Returns
+    -------
+    ndarray of complex, shape (n, 4, 4)
+        In Y = [y_wl, y_wr, y, theta]: N/m, N/rad, N m/rad.
+    """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
     basis, mats = _stiffness_terms(v, s)
     return (basis @ mats).reshape(-1, 4, 4)   # one BLAS call for all frequencies
