@@ -189,9 +189,10 @@ def plot_pole_map(systems: dict, modes: dict | None = None, fmax_hz: float = 30.
             ax.annotate(f"{mode.label}", (mode.pole.real, mode.pole.imag / (2 * np.pi)),
                         fontsize=7, xytext=(4, 4), textcoords="offset points",
                         color=style(name).get("color"))
-    reals = np.concatenate(shown).real if shown else np.array([-1.0])
-    ax.set_xlim(1.15 * min(reals.min(), -1.0), 0.05 * abs(reals.min()) + 0.5)
-    ax.set_ylim(-fmax_hz, fmax_hz)
+    allp = np.concatenate(shown) if shown else np.array([-1.0 + 1j])
+    ax.set_xlim(1.15 * min(allp.real.min(), -1.0), 0.05 * abs(allp.real.min()) + 0.5)
+    top = min(fmax_hz, 1.25 * max(np.abs(allp.imag).max() / (2 * np.pi), 1.0))
+    ax.set_ylim(-top, top)
     ax.axvline(0, color="k", lw=0.8)
     ax.set_xlabel("Re s [1/s]")
     ax.set_ylabel("Im s / 2 pi [Hz]")

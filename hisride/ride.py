@@ -414,6 +414,11 @@ class RideRMS:
     speeds: tuple
     values: dict
 
+    def plot(self, keys=("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "deflection_left")):
+        """Bar chart of the RMS values relative to the HIS car; returns (fig, axes)."""
+        from .plots import plot_rms_bars
+        return plot_rms_bars(self.values, self.speeds, keys)
+
     def as_dict(self) -> dict:
         """The JSON form of ``hisride rms --json`` (speed keys as f"{v:g}";
         an unbounded band is written with ``null`` as its upper edge)."""

@@ -191,6 +191,13 @@ def test_h2_agrees_with_quadrature_within_2_percent(tables):
     assert worst <= 0.02, worst
 
 
+def test_rms_table_plots_itself(tables):
+    fig, axes = tables[0].plot()
+    assert len(axes) == 2 and len(axes[0].patches) == 3 * 4
+    import matplotlib.pyplot as plt
+    plt.close(fig)
+
+
 def test_papers_qualitative_findings(tables):
     quad, _ = tables
     for s in SPEEDS:
