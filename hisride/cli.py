@@ -205,8 +205,6 @@ def _cmd_report(args) -> int:
     from .report import build_report
     speeds = _speeds([args.speeds])
     band = _band(args.band)
-    if not np.isfinite(band[1]):
-        raise ParameterError("--band", args.band, "must be finite for the report")
     if args.vehicle:
         from pathlib import Path
         vehicle = load_vehicle(args.vehicle)

@@ -37,10 +37,10 @@ from .params import Vehicle
 from .plots import (plot_bode_overlay, plot_displacement_frf, plot_pole_map, plot_response_psd,
                     plot_rms_bars, save)
 from .ride import RMS_KEYS, response_psd, rms_table
-from .road import Road
+from .road import Road, check_speed
 from .statespace import lti
 from .summary import derived, derived_unit, parameter_rows
-from .vehicle import frf, named_frf
+from .vehicle import check_band, frf, named_frf
 
 __all__ = ["build_report", "Report", "UNITS", "reading"]
 
@@ -266,8 +266,12 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     """
     t0 = time.perf_counter()
     road = road or Road()
-    speeds = tuple(float(s) for s in speeds)
-    band = tuple(float(b) for b in band_hz)
+    speeds = tuple(check_speed(s) for s in speeds)
+    if not speeds or len(set(speeds)) != len(speeds):
+        raise ParameterError("speeds", speeds, "must be one or more distinct speeds [m/s]")
+    band = check_band(band_hz)
+    if not np.isfinite(band[1]):
+        raise ParameterError("band_hz", band_hz, "must be finite for the report")
     out = Path(out)
     tmp = _prepare_out(out)
     try:

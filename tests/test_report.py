@@ -107,6 +107,8 @@ def test_failed_report_leaves_no_partial_directory(tmp_path, monkeypatch):
     (["report", "--vehicle", "/nonexistent.toml"], "cannot be read"),
     (["report", "--speeds", "-10"], "--speed"),
     (["report", "--band", "4,4"], "--band"),
+    (["report", "--band", "0,inf"], "finite"),
+    (["report", "--speeds", "10,10"], "distinct"),
     (["report", "--bogus"], "unrecognized"),
     (["vehicle", "--show", "/nonexistent.toml"], "cannot be read"),
     (["vehicle"], "required"),
