@@ -177,13 +177,20 @@ def conventional_modes(v: Vehicle) -> Modes:
     return _modes_from_qep(v, mass_matrix(v), damping_matrix(v), stiffness_matrix(v))
 
 
-def _modes_from_qep(v, m, c, k) -> Modes:
+def _modes_from_qep(v, m, c, k, force=None) -> Modes:
     lam, shapes = _qep(m, c, k)
     # One eigenvalue per mode: the upper half-plane (or, for an overdamped
     # mode, the real eigenvalue closer to the origin, picked by the labelling).
     keep = lam.imag >= -1e-9 * np.abs(lam)
     lam, shapes = lam[keep], shapes[keep]
-    idx = label_shapes(v, shapes)
+    if force is None:
+        idx = label_shapes(v, shapes)
+    else:  # (label, eigenvalue): that eigenvalue must carry that label
+        scores = _energy_scores(v, shapes)
+        scores[int(np.argmin(np.abs(lam - force[1]))), MODE_LABELS.index(force[0])] = 10.0
+        rows, cols = linear_sum_assignment(-scores)
+        idx = np.empty(4, dtype=int)
+        idx[cols] = rows
     return Modes(*(Mode(lbl, complex(lam[i]), _normalise(shapes[i]))
                    for lbl, i in zip(MODE_LABELS, idx)))
 
@@ -197,6 +204,7 @@ def _newton_root(v: Vehicle, s0: complex, found=(), tol: float = 1e-13,
     """
     s = complex(s0)
     found = np.asarray(found, dtype=complex)
+    found = np.concatenate([found, found.conj()])   # a found root's conjugate is found too
 
     def g(x):
         return np.linalg.det(dynamic_stiffness(v, x)) / \
@@ -214,7 +222,7 @@ def _newton_root(v: Vehicle, s0: complex, found=(), tol: float = 1e-13,
             step *= 0.5 * abs(s) / abs(step)
         s -= step
         if abs(step) <= tol * abs(s):
-            return s
+            return s.conjugate() if s.imag < 0 else s   # roots come in conjugate pairs
     raise ConvergenceError(f"Newton iteration on det D(s) did not converge from s0 = {s0:.6g} "
                            f"(last s = {s:.6g} rad/s)")
 
@@ -232,6 +240,26 @@ def _frozen_qep(v: Vehicle, omega: float):
     return m, c + ch, k + kh
 
 
+def _frozen_starts(v: Vehicle) -> dict:
+    """Starts from the frozen-stiffness QEP iteration."""
+    starts = {}
+    static = _modes_from_qep(v, *_frozen_qep(v, 0.0))
+    for label in MODE_LABELS:
+        guess = static[label].pole
+        for _ in range(4):
+            guess = _modes_from_qep(v, *_frozen_qep(v, abs(guess)))[label].pole
+        starts[label] = guess
+    return starts
+
+
+def _lti_starts(v: Vehicle) -> dict | None:
+    """Starts from the structural poles of the LTI model (None if it cannot be built)."""
+    try:
+        return {m.label: m.pole for m in lti_modes(v)}
+    except (ConvergenceError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+
+
 def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
     """Exact complex modes of a half-car (with or without HIS).
 
@@ -239,8 +267,11 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
     ----------
     v : Vehicle
     starts : dict, optional
-        {label: s0} starting guesses [rad/s] (e.g. the poles of the LTI
-        model); by default they come from the frozen-stiffness iteration.
+        {label: s0} starting guesses [rad/s]; each root keeps the label of its
+        start.  By default the structural poles of the LTI model
+        (:func:`lti_modes`, within 0.5 % of the roots in the band), or, if
+        they cannot be found, the frozen-stiffness QEP iteration, whose roots
+        are then labelled by their shapes.
 
     Returns
     -------
@@ -254,17 +285,24 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
     """
     if v.hydraulics is None:
         return conventional_modes(v)
+    relabel = False
     if starts is None:
-        starts = {}
-        static = _modes_from_qep(v, *_frozen_qep(v, 0.0))
-        for label in MODE_LABELS:
-            guess = static[label].pole
-            for _ in range(4):
-                guess = _modes_from_qep(v, *_frozen_qep(v, abs(guess)))[label].pole
-            starts[label] = guess
+        starts = _lti_starts(v)
+        if starts is None:
+            # QEP labels can swap between close modes: label the roots by shape below
+            starts, relabel = _frozen_starts(v), True
     roots: list = []
     for label in MODE_LABELS:
-        roots.append(_newton_root(v, starts[label], found=roots))
+        s0, rejected = complex(starts[label]), []
+        for _ in range(4):
+            root = _newton_root(v, s0, found=roots + rejected)
+            # An oscillatory start that lands on a real root has found one of the
+            # hydraulic relaxations: deflate it and search again.
+            if abs(s0.imag) > 1e-3 * abs(s0) and abs(root.imag) <= 1e-9 * abs(root):
+                rejected.append(root)
+                continue
+            break
+        roots.append(root)
     shapes = []
     for s in roots:
         d = dynamic_stiffness(v, [s])[0]
@@ -278,7 +316,7 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
             if abs(roots[i] - roots[j]) <= 1e-6 * abs(roots[i]):
                 raise ConvergenceError(f"modes {MODE_LABELS[j]!r} and {MODE_LABELS[i]!r} "
                                        f"converged to the same root {roots[i]:.6g} rad/s")
-    idx = label_shapes(v, np.array(shapes))
+    idx = label_shapes(v, np.array(shapes)) if relabel else range(4)
     return Modes(*(Mode(lbl, complex(roots[i]), _normalise(shapes[i]))
                    for lbl, i in zip(MODE_LABELS, idx)))
 
@@ -364,42 +402,65 @@ def equivalent(v: Vehicle, mode: str, target: complex | None = None,
         tried.append((k_e, c_e))
         if not (k_e > 0 and c_e >= 0):
             continue
-        k_e, c_e, modes, res = _polish(v, mode, lam, k_e, c_e, tol)
-        if res <= tol and (best is None or res < best[3]):
-            best = (k_e, c_e, modes, res)
+        k_e, c_e, res, shape = _polish(v, mode, lam, k_e, c_e, tol)
+        if res > tol or not _is_body_mode(v, shape, mode):
+            continue
+        if best is None or res < best[2]:
+            best = (k_e, c_e, res)
     if best is None:
         raise ConvergenceError(
-            f"no conventional car has its {mode} eigenvalue at {lam:.6g} rad/s with "
+            f"no conventional car has a {mode} mode at {lam:.6g} rad/s with "
             f"k_e > 0, c_e >= 0 (candidates (k_e, c_e) = "
             + ", ".join(f"({k:.4g}, {c:.4g})" for k, c in tried) + ")")
-    k_e, c_e, modes, res = best
-    return Equivalent(mode, _conventional(v, k_e, c_e, mode), k_e, c_e, lam, modes, res)
+    k_e, c_e, res = best
+    car = _conventional(v, k_e, c_e, mode)
+    modes = _modes_from_qep(car, mass_matrix(car), damping_matrix(car), stiffness_matrix(car),
+                            force=(mode, lam))
+    return Equivalent(mode, car, k_e, c_e, lam, modes, res)
+
+
+_PARTNER = {"bounce": "hop_bounce", "roll": "hop_roll"}
+
+
+def _is_body_mode(v: Vehicle, shape, mode: str) -> bool:
+    """True when the shape is more ``mode`` (body) than its wheel-hop partner."""
+    scores = _energy_scores(v, shape[None, :])[0]
+    return scores[MODE_LABELS.index(mode)] > scores[MODE_LABELS.index(_PARTNER[mode])]
+
+
+def _nearest_eigen(v, mode, k, c, lam):
+    car = _conventional(v, k, c, mode)
+    eig, shapes = _qep(mass_matrix(car), damping_matrix(car), stiffness_matrix(car))
+    i = int(np.argmin(np.abs(eig - lam)))
+    return eig[i], shapes[i]
 
 
 def _polish(v, mode, lam, k_e, c_e, tol, max_iter=8):
-    """Newton on (k_e, c_e) for the labelled eigenvalue; returns residual too."""
-    def pole(k, c):
-        modes = conventional_modes(_conventional(v, k, c, mode))
-        return modes, modes[mode].pole
-    modes, p = pole(k_e, c_e)
+    """Newton on (k_e, c_e) for the car's eigenvalue nearest to ``lam``.
+
+    Returns (k_e, c_e, relative residual, eigenvector)."""
+    p, shape = _nearest_eigen(v, mode, k_e, c_e, lam)
     res = abs(p - lam) / abs(lam)
     for _ in range(max_iter):
         if res <= tol * 1e-2:
             break
         hk, hc = 1e-6 * k_e, 1e-6 * max(c_e, 1.0)
-        dk = (pole(k_e + hk, c_e)[1] - p) / hk
-        dc = (pole(k_e, c_e + hc)[1] - p) / hc
+        dk = (_nearest_eigen(v, mode, k_e + hk, c_e, lam)[0] - p) / hk
+        dc = (_nearest_eigen(v, mode, k_e, c_e + hc, lam)[0] - p) / hc
         jac = np.array([[dk.real, dc.real], [dk.imag, dc.imag]])
-        step = np.linalg.solve(jac, [lam.real - p.real, lam.imag - p.imag])
+        try:
+            step = np.linalg.solve(jac, [lam.real - p.real, lam.imag - p.imag])
+        except np.linalg.LinAlgError:
+            break
         k_new, c_new = k_e + step[0], max(c_e + step[1], 0.0)
         if not k_new > 0:
             break
-        modes_new, p_new = pole(k_new, c_new)
+        p_new, shape_new = _nearest_eigen(v, mode, k_new, c_new, lam)
         res_new = abs(p_new - lam) / abs(lam)
         if res_new >= res:
             break
-        k_e, c_e, modes, p, res = k_new, c_new, modes_new, p_new, res_new
-    return k_e, c_e, modes, res
+        k_e, c_e, p, res, shape = k_new, c_new, p_new, res_new, shape_new
+    return k_e, c_e, res, shape
 
 
 def equivalents(v: Vehicle, modes: Modes | None = None) -> dict:

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import hisride
-from hisride.modes import MODE_LABELS, conventional_modes, _newton_root, label_shapes
+from hisride.modes import MODE_LABELS, conventional_modes, _newton_root, label_shapes, lti_modes
 from hisride.vehicle import dynamic_stiffness
 from variants import asymmetric, long_thin
 
@@ -100,3 +100,24 @@ def test_mode_dict_keys(fleet):
     d = fleet.modes.as_dict()
     assert list(d) == list(MODE_LABELS)
     assert set(d["roll"]) == {"f_hz", "zeta"}
+
+
+@pytest.mark.parametrize("base,design", [
+    ("two_accumulators", (0.8e-3, 1.5e8, 6e8)),   # two starts once met at a conjugate root
+    ("two_accumulators", (4e-3, 6e8, 0.2e8)),     # Newton lands in the lower half-plane
+    ("two_accumulators", (2e-3, 1.5e8, 6e8)),     # a real hydraulic root near the roll start
+    ("canonical", (0.8e-3, 0.2e8, 6e8)),          # heavy damping: labels of the equivalent mix
+])
+def test_hard_designs_keep_modes_and_equivalents(car, base, design):
+    """Strongly coupled, heavily damped designs from the design sweep: the exact
+    roots stay the LTI model's structural poles and the equivalents still fit."""
+    from variants import redesigned, two_accumulators
+    v = redesigned(two_accumulators(car) if base == "two_accumulators" else car, *design)
+    fl = hisride.fleet(v)
+    ss = lti_modes(v)
+    for label in ("bounce", "roll"):
+        assert abs(ss[label].pole / fl.modes[label].pole - 1) < 0.005
+        assert fl.modes[label].pole.imag > 0
+    for eq in (fl.equivalent_bounce, fl.equivalent_roll):
+        assert eq.residual <= 1e-8 and eq.k > 0 and eq.c >= 0
+        assert abs(eq.modes[eq.mode].pole - eq.target) <= 1e-8 * abs(eq.target)

@@ -45,3 +45,20 @@ def two_accumulators(car):
     circuits = tuple(dataclasses.replace(c, elements=elements) for c in h.circuits)
     return dataclasses.replace(car, name="two-accumulators",
                                hydraulics=dataclasses.replace(h, circuits=circuits))
+
+
+def redesigned(car, gas_volume, rc, ra):
+    """``car`` with every accumulator's gas volume and every valve replaced
+    (cylinder valves ``rc``, accumulator valves ``ra``) [m^3, Pa s/m^3]."""
+    def element(e):
+        if isinstance(e, hisride.Valve):
+            return hisride.Valve(rc)
+        if isinstance(e, hisride.Branch):
+            tail = tuple(hisride.Valve(ra) if isinstance(x, hisride.Valve) else x
+                         for x in e.elements)
+            return hisride.Branch(dataclasses.replace(e.accumulator, gas_volume=gas_volume), tail)
+        return e
+    h = car.hydraulics
+    circuits = tuple(dataclasses.replace(c, elements=tuple(element(e) for e in c.elements))
+                     for c in h.circuits)
+    return dataclasses.replace(car, hydraulics=dataclasses.replace(h, circuits=circuits))
