@@ -42,10 +42,7 @@ def design(car, gas_volume, rc, ra):
             return hisride.Branch(dataclasses.replace(e.accumulator, gas_volume=gas_volume),
                                   (hisride.Valve(ra),))
         return e
-    h = car.hydraulics
-    circuits = tuple(dataclasses.replace(c, elements=tuple(element(e) for e in c.elements))
-                     for c in h.circuits)
-    return dataclasses.replace(car, hydraulics=dataclasses.replace(h, circuits=circuits))
+    return dataclasses.replace(car, hydraulics=car.hydraulics.map_elements(element))
 
 
 def roll_stiffness(v):

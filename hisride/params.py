@@ -464,6 +464,25 @@ class Hydraulics:
         """The cylinder on ``side`` ("left" or "right")."""
         return self.cylinder_left if side == "left" else self.cylinder_right
 
+    def map_elements(self, func) -> "Hydraulics":
+        """A copy with ``func(element)`` in place of every element of every circuit.
+
+        ``func`` receives each top-level Valve, Pipe or Branch and returns its
+        replacement (the element itself to keep it); the result is validated.
+
+        Examples
+        --------
+        >>> import hisride
+        >>> h = hisride.typical().hydraulics
+        >>> thin = h.map_elements(lambda e: replace(e, diameter=0.01)
+        ...                       if isinstance(e, Pipe) else e)
+        >>> thin.circuits[0].elements[1].diameter
+        0.01
+        """
+        circuits = tuple(replace(c, elements=tuple(func(e) for e in c.elements))
+                         for c in self.circuits)
+        return replace(self, circuits=circuits)
+
 
 @dataclass(frozen=True)
 class Vehicle:

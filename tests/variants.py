@@ -6,14 +6,10 @@ import hisride
 
 def long_thin(car):
     """The canonical car with both pipes of each circuit 2.5 m long, 10 mm bore."""
-    h = car.hydraulics
-    circuits = []
-    for c in h.circuits:
-        els = tuple(dataclasses.replace(e, length=2.5, diameter=0.010)
-                    if isinstance(e, hisride.Pipe) else e for e in c.elements)
-        circuits.append(dataclasses.replace(c, elements=els))
-    return dataclasses.replace(car, name="long-thin",
-                               hydraulics=dataclasses.replace(h, circuits=tuple(circuits)))
+    hyd = car.hydraulics.map_elements(
+        lambda e: dataclasses.replace(e, length=2.5, diameter=0.010)
+        if isinstance(e, hisride.Pipe) else e)
+    return dataclasses.replace(car, name="long-thin", hydraulics=hyd)
 
 
 def asymmetric(car):
@@ -58,7 +54,4 @@ def redesigned(car, gas_volume, rc, ra):
                          for x in e.elements)
             return hisride.Branch(dataclasses.replace(e.accumulator, gas_volume=gas_volume), tail)
         return e
-    h = car.hydraulics
-    circuits = tuple(dataclasses.replace(c, elements=tuple(element(e) for e in c.elements))
-                     for c in h.circuits)
-    return dataclasses.replace(car, hydraulics=dataclasses.replace(h, circuits=circuits))
+    return dataclasses.replace(car, hydraulics=car.hydraulics.map_elements(element))
