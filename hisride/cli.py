@@ -79,7 +79,7 @@ def _cmd_frf(args) -> int:
     fl = fleet(_vehicle(args))
     vehicles = {}
     for name, veh in fl.vehicles.items():
-        t = frf(veh, freqs)
+        t = frf(veh, freqs, method=args.method)
         vehicles[name] = {inp: {dof: {"abs": np.abs(t[:, i, j]).tolist(),
                                       "phase_deg": np.degrees(np.angle(t[:, i, j])).tolist()}
                                 for i, dof in enumerate(DOFS)}
@@ -266,9 +266,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"radial-mode branches per pipe (default {DEFAULT_BRANCHES})")
     sp.set_defaults(func=_cmd_check)
 
-    sp = sub.add_parser("frf", help="exact displacement FRFs at chosen frequencies")
+    sp = sub.add_parser("frf", help="displacement FRFs at chosen frequencies")
     common(sp)
     sp.add_argument("--freqs", required=True, metavar="F1,F2,..", help="frequencies [Hz]")
+    sp.add_argument("--method", choices=["exact", "ss"], default="exact",
+                    help="exact impedance model (default) or the LTI model")
     sp.set_defaults(func=_cmd_frf)
 
     sp = sub.add_parser("rms", help="RMS ride indices under a random road")

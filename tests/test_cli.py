@@ -45,6 +45,16 @@ def test_frf_json(capsys):
     assert len(his["left"]["theta"]["abs"]) == 3 and len(his["right"]["y"]["phase_deg"]) == 3
 
 
+def test_frf_json_ss_matches_exact(capsys):
+    assert main(["frf", "--freqs", "1,5", "--json"]) == 0
+    ex = json.loads(capsys.readouterr().out)
+    assert main(["frf", "--freqs", "1,5", "--json", "--method", "ss"]) == 0
+    ss = json.loads(capsys.readouterr().out)
+    a = ss["vehicles"]["his"]["left"]["theta"]["abs"]
+    b = ex["vehicles"]["his"]["left"]["theta"]["abs"]
+    assert a == pytest.approx(b, rel=0.01)
+
+
 def test_frf_table(capsys):
     code, out, _ = run(capsys, "frf", "--freqs", "1")
     assert code == 0 and "theta" in out
