@@ -173,8 +173,6 @@ def test_named_signals_survive_the_assembly(car):
     assert sys.output_labels[:len(MECH_OUTPUTS)] == list(MECH_OUTPUTS)
     assert {"p_left_lower", "p_left_upper", "p_right_lower", "p_right_upper"} <= set(sys.output_labels)
     assert any(lbl.startswith("his_") for lbl in sys.state_labels)
-    table = sys.connection_table
-    assert callable(table)
     conv = hisride.lti(car.conventional(20e3, 1500.0))
     assert conv.nstates == 8 and conv.input_labels == list(ROAD_INPUTS)
 

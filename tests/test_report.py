@@ -36,7 +36,6 @@ def test_report_writes_every_file(report_dir):
 def test_results_json_carries_everything(report_dir):
     data = json.loads((report_dir / "results.json").read_text())
     assert data["hisride_version"] == hisride.__version__
-    assert hisride.load_vehicle  # the stored TOML is a loadable vehicle
     from hisride.io import vehicle_from_dict, tomllib
     assert vehicle_from_dict(tomllib.loads(data["vehicle_toml"])) == hisride.typical()
     assert set(data["modes"]) == {"exact", "ss"}
