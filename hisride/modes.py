@@ -540,7 +540,8 @@ def fleet(v: Vehicle, method: str = "exact", systems: dict | None = None) -> Fle
     return Fleet(v, modes, eq["equivalent_bounce"], eq["equivalent_roll"])
 
 
-def lti_modes(v: Vehicle, sys=None, branches: int | None = None) -> Modes:
+def lti_modes(v: Vehicle, sys=None, branches: int | None = None,
+              segments: int | None = None) -> Modes:
     """Modes of the LTI model from its poles (``control.poles`` / eig of A).
 
     The four structural modes are picked among the oscillatory poles by their
@@ -555,14 +556,23 @@ def lti_modes(v: Vehicle, sys=None, branches: int | None = None) -> Modes:
     ----------
     v : Vehicle
     sys : control.StateSpace, optional
-        From :func:`hisride.lti`; built here with ``branches`` if omitted.
-    branches : int, optional
-        Pipe model order (default :data:`~hisride.hydraulics.rational.DEFAULT_BRANCHES`).
+        From :func:`hisride.lti`; built here with ``branches`` and ``segments``
+        if omitted (a given ``sys`` must have been built with the same order).
+    branches, segments : int, optional
+        Pipe model order (defaults of :mod:`hisride.hydraulics.rational`).
+
+    Raises
+    ------
+    ParameterError
+        If ``sys`` was built with another pipe model order than
+        ``branches``/``segments`` (its flow states would be misread).
     """
-    from .hydraulics.rational import DEFAULT_BRANCHES, FLOW_UNIT, his_parts
+    from .hydraulics.rational import (DEFAULT_BRANCHES, DEFAULT_SEGMENTS, FLOW_UNIT,
+                                      branch_inertances)
     from .statespace import lti
     branches = DEFAULT_BRANCHES if branches is None else branches
-    sys = lti(v, branches=branches) if sys is None else sys
+    segments = DEFAULT_SEGMENTS if segments is None else segments
+    sys = lti(v, branches=branches, segments=segments) if sys is None else sys
     a = np.asarray(sys.A)
     lam, vec = np.linalg.eig(a)
     c = np.asarray(sys.C)
@@ -574,11 +584,16 @@ def lti_modes(v: Vehicle, sys=None, branches: int | None = None) -> Modes:
     kin_mech = np.sum(masses * np.abs(rates) ** 2, axis=1)
     kin_fluid = np.zeros(lam.size)
     if v.hydraulics is not None:
-        _, inertance = his_parts(v.hydraulics, branches)
-        for i, label in enumerate(sys.state_labels):
-            key = label[len("his_"):] if label.startswith("his_") else None
-            if key in inertance:
-                kin_fluid += inertance[key] * np.abs(FLOW_UNIT * vec[i]) ** 2
+        inertance = branch_inertances(v.hydraulics, branches, segments)
+        index = {label[len("his_"):]: i for i, label in enumerate(sys.state_labels)
+                 if label.startswith("his_")}
+        flows = {k for k in index if k.rsplit("_", 1)[-1].startswith("q")}
+        if flows != set(inertance):
+            raise ParameterError("sys", sys.name, f"has {len(flows)} fluid-flow states; the "
+                                 f"pipe model with branches={branches}, segments={segments} "
+                                 f"has {len(inertance)}: pass the order sys was built with")
+        for key, lk in inertance.items():
+            kin_fluid += lk * np.abs(FLOW_UNIT * vec[index[key]]) ** 2
     share = kin_mech / np.maximum(kin_mech + kin_fluid, np.finfo(float).tiny)
     osc = np.where(lam.imag > 1e-9 * np.abs(lam))[0]
     if osc.size < 4:

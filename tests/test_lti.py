@@ -310,3 +310,11 @@ def test_lumped_network_converges_to_the_transfer_matrix_model(car):
     0-50 Hz once the network is refined (12 branches, 4 sections per pipe)."""
     acc = accuracy(car, (0.0, 50.0), n_freq=801, branches=12, segments=4)
     assert acc.max_mag < 1e-4 and acc.max_phase_deg < 0.01
+
+
+def test_lti_modes_refuses_a_system_of_another_order(car):
+    sys4 = hisride.lti(car, branches=4)
+    assert lti_modes(car, sys4, branches=4).roll.f_hz == pytest.approx(
+        hisride.exact_modes(car).roll.f_hz, rel=0.005)
+    with pytest.raises(hisride.ParameterError, match="branches=3"):
+        lti_modes(car, sys4)

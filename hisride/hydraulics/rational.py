@@ -53,7 +53,7 @@ from ..params import Branch, Circuit, Fluid, Hydraulics, Pipe, Valve
 from .network import chamber_capacitance, port_areas
 
 __all__ = ["DEFAULT_BRANCHES", "DEFAULT_SEGMENTS", "pipe_branches", "Network",
-           "circuit_network", "circuit_block", "his_block", "his_parts", "PRESSURE_UNIT",
+           "circuit_network", "circuit_block", "his_block", "branch_inertances", "PRESSURE_UNIT",
            "FLOW_UNIT"]
 
 #: Default number of exact radial-mode branches per pipe (plus one remainder branch).
@@ -295,11 +295,34 @@ def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
     control.StateSpace
         States scaled: pressures in MPa, flows in units of 1e-4 m^3/s.
     """
-    return his_parts(hyd, branches, segments, name)[0]
+    # The circuits share the four inputs and their forces add: the HIS block is
+    # their parallel connection, stacked here directly (the same system as
+    # control.interconnect of the circuit_block s with summing junctions,
+    # tested, at a fraction of the cost).
+    parts = [_circuit_parts(c, hyd, branches, segments) for c in hyd.circuits]
+    n = sum(p[0].shape[0] for p in parts)
+    a_all = np.zeros((n, n))
+    b_all = np.vstack([p[1] for p in parts])
+    c_all = np.zeros((2 + 2 * len(parts), n))
+    d_all = np.zeros((2 + 2 * len(parts), 4))
+    at = 0
+    for ci, (a, b, c, d, _) in enumerate(parts):
+        sl = slice(at, at + a.shape[0])
+        a_all[sl, sl] = a
+        c_all[:2, sl] = c[:2]
+        d_all[:2] += d[:2]
+        c_all[2 + 2 * ci:4 + 2 * ci, sl] = c[2:]
+        d_all[2 + 2 * ci:4 + 2 * ci] = d[2:]
+        at += a.shape[0]
+    outputs = ["F_l", "F_r"] + [f"p_{p.side}_{p.chamber}" for c in hyd.circuits for p in c.ports]
+    states = [s for p in parts for s in p[4]]
+    return control.ss(a_all, b_all, c_all, d_all, inputs=_HIS_INPUTS, outputs=outputs,
+                      states=states, name=name)
+
 
 
 def _circuit_parts(circuit: Circuit, hyd: Hydraulics, branches: int, segments: int):
-    """Scaled (A, B, C, D), state names and inertances of one circuit.
+    """Scaled (A, B, C, D) and state names of one circuit.
 
     Inputs [e_l, e_r, edot_l, edot_r]; outputs [F_l, F_r, p_port0, p_port1].
     """
@@ -314,7 +337,7 @@ def _circuit_parts(circuit: Circuit, hyd: Hydraulics, branches: int, segments: i
     for k, port in enumerate(circuit.ports):
         to_side[k, side_index[port.side]] = 1.0
         force[side_index[port.side], k] = areas[k]
-    names = [f"{circuit.name}_p{i}" for i in range(nd)] + [f"{circuit.name}_q{i}" for i in range(nb)]
+    names = [f"{circuit.name}_p{i}" for i in range(nd)] + [_flow_state(circuit, i) for i in range(nb)]
     units = np.array([PRESSURE_UNIT] * nd + [FLOW_UNIT] * nb)[keep]
     big_b = np.hstack([b_e @ to_side, b_edot @ to_side])
     big_c = np.vstack([force @ c_r, c_r])
@@ -323,9 +346,23 @@ def _circuit_parts(circuit: Circuit, hyd: Hydraulics, branches: int, segments: i
     big_d[2:, :2] = d_e @ to_side
     # x_scaled = x / scale: A' = S^-1 A S, B' = S^-1 B, C' = C S.
     a_s = a_r * units[None, :] / units[:, None]
-    inertance = {f"{circuit.name}_q{i}": lk for i, (_, _, lk, _) in enumerate(net.banks)}
     return (a_s, big_b / units[:, None], big_c * units[None, :], big_d,
-            [names[i] for i in keep], inertance)
+            [names[i] for i in keep])
+
+
+def _flow_state(circuit: Circuit, i: int) -> str:
+    return f"{circuit.name}_q{i}"
+
+
+def branch_inertances(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
+                      segments: int = DEFAULT_SEGMENTS) -> dict:
+    """{flow-state label: L [kg/m^4]} of :func:`his_block`'s branch-flow states.
+
+    The fluid kinetic energy of a flow state x is L (x * FLOW_UNIT)^2 / 2.
+    Only the networks are laid out (no state-space matrices are built).
+    """
+    return {_flow_state(c, i): lk for c in hyd.circuits
+            for i, (_, _, lk, _) in enumerate(circuit_network(c, hyd, branches, segments).banks)}
 
 
 _HIS_INPUTS = ["e_l", "e_r", "edot_l", "edot_r"]
@@ -341,47 +378,8 @@ def circuit_block(circuit: Circuit, hyd: Hydraulics, branches: int = DEFAULT_BRA
     ``p_<side>_<chamber>`` [Pa].  The forces of all circuits add up to the
     strut forces; :func:`his_block` does that sum.
     """
-    a, b, c, d, states, _ = _circuit_parts(circuit, hyd, branches, segments)
+    a, b, c, d, states = _circuit_parts(circuit, hyd, branches, segments)
     outputs = [f"{circuit.name}_F_l", f"{circuit.name}_F_r"] + \
         [f"p_{p.side}_{p.chamber}" for p in circuit.ports]
     return control.ss(a, b, c, d, inputs=_HIS_INPUTS, outputs=outputs, states=states,
                       name=circuit.name)
-
-
-def his_parts(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
-              segments: int = DEFAULT_SEGMENTS, name: str = "his"):
-    """:func:`his_block` and, per flow state, its inertance.
-
-    The circuits' blocks share the four inputs and their forces add, so the
-    HIS block is their parallel connection, stacked here directly (the same
-    system as ``control.interconnect`` of the :func:`circuit_block` s with a
-    summing junction, tested, at a fraction of the cost).
-
-    Returns
-    -------
-    sys : control.StateSpace
-    inertance : dict
-        {state label: L [kg/m^4]} for the branch-flow states; the fluid kinetic
-        energy of a state x is L (x * FLOW_UNIT)^2 / 2.
-    """
-    parts = [_circuit_parts(c, hyd, branches, segments) for c in hyd.circuits]
-    n = sum(p[0].shape[0] for p in parts)
-    a_all = np.zeros((n, n))
-    b_all = np.vstack([p[1] for p in parts])
-    c_all = np.zeros((2 + 2 * len(parts), n))
-    d_all = np.zeros((2 + 2 * len(parts), 4))
-    at = 0
-    for ci, (a, b, c, d, _, _) in enumerate(parts):
-        sl = slice(at, at + a.shape[0])
-        a_all[sl, sl] = a
-        c_all[:2, sl] = c[:2]
-        d_all[:2] += d[:2]
-        c_all[2 + 2 * ci:4 + 2 * ci, sl] = c[2:]
-        d_all[2 + 2 * ci:4 + 2 * ci] = d[2:]
-        at += a.shape[0]
-    outputs = ["F_l", "F_r"] + [f"p_{p.side}_{p.chamber}" for c in hyd.circuits for p in c.ports]
-    states = [s for p in parts for s in p[4]]
-    inertance = {k: v for p in parts for k, v in p[5].items()}
-    sys = control.ss(a_all, b_all, c_all, d_all, inputs=_HIS_INPUTS, outputs=outputs,
-                     states=states, name=name)
-    return sys, inertance
