@@ -317,6 +317,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
                         "RMS of the four indices relative to the HIS car"))
         progress("Figures 3 and 4 (response PSDs) and the RMS bar chart")
 
+        filters = _filter_summary(road, v.body.track_width)
         lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car",
                         ("left",) if v.is_symmetric else ("left", "right"))
         results = {
@@ -335,14 +336,15 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
                 "modes_ss_vs_exact": mode_errors(ss_modes, fl.modes),
             },
             "rms": {"quadrature": quad.as_dict(), "h2": h2.as_dict()},
-            "road_filters": _filter_summary(road, v.body.track_width),
+            "road_filters": filters,
             "reading": lines,
             "figures": [p.name for p, _ in figures],
         }
         _write_tables(tmp, quad, h2, speeds)
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
-        doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures)
+        doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
+                        filters)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {v.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json, rms.csv")
@@ -377,7 +379,8 @@ def _write_tables(tmp: Path, quad, h2, speeds) -> None:
     (tmp / "rms.csv").write_text(buf.getvalue(), encoding="utf-8")
 
 
-def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures) -> _Doc:
+def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
+              fs) -> _Doc:
     doc = _Doc()
     doc.h(1, f"hisride report: {v.name}")
     doc.p(f"hisride {__version__}. Roll-plane half-car with a hydraulically interconnected "
@@ -406,7 +409,6 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
               [(_NAMES[n], f"{getattr(fl, n).k:.1f}", f"{getattr(fl, n).c:.1f}",
                 f"{getattr(fl, n).residual:.1e}") for n in ("equivalent_bounce", "equivalent_roll")])
     doc.h(2, "RMS ride indices")
-    fs = _filter_summary(road, v.body.track_width)
     doc.p("Quadrature: adaptive Gauss-Kronrod integration of the exact response PSDs. H2: "
           "band-limited H2 norm of road filters + LTI model + ISO 2631-1 weightings; the road "
           f"shaping filters ({fs['states']} states) fit the in-phase and anti-phase road PSDs to "

@@ -180,7 +180,8 @@ def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
     return {k: float(math.sqrt(max(m, 0.0))) for k, m in zip(RMS_KEYS, ms)}
 
 
-def ride_system(v: Vehicle, road: Road, speed: float, sys=None, **road_fit) -> control.StateSpace:
+def ride_system(v: Vehicle, road: Road, speed: float, sys=None, band_hz=(0.0, 20.0),
+                **road_fit) -> control.StateSpace:
     """Road filters, vehicle LTI and ISO 2631-1 weightings in one LTI system.
 
     ::
@@ -197,8 +198,12 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, **road_fit) -> c
         [m/s]
     sys : control.StateSpace, optional
         The vehicle's :func:`hisride.lti` model (built if omitted).
+    band_hz : (float, float)
+        The band the system will be evaluated over [Hz]: the road filters are
+        refitted over a wider spatial band when the default one does not cover
+        it at this speed (:func:`hisride.road.fit_band_for`).
     **road_fit
-        Passed to :func:`hisride.road.road_filters`.
+        Passed to :func:`hisride.road.road_filters` (overrides the choice above).
 
     Returns
     -------
@@ -206,8 +211,9 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, **road_fit) -> c
         Inputs ``w_in``, ``w_anti`` (unit-intensity white noise), outputs
         :data:`RMS_KEYS`.
     """
+    fit = road_fit or fit_band_for(speed, check_band(band_hz))
     # one flat interconnect (no nesting): it is the expensive step of a design sweep
-    blocks = [road_block(road, v.body.track_width, speed, **road_fit), *_weighted_blocks(v, sys)]
+    blocks = [road_block(road, v.body.track_width, speed, **fit), *_weighted_blocks(v, sys)]
     return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
                                 inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
                                 name=f"ride_{v.name}_{speed:g}", check_unused=False)
@@ -461,7 +467,7 @@ def rms_table(vehicles: dict, road: Road, speeds, band_hz=(0.0, 20.0),
                                         resonances=(resonances or {}).get(name))
             elif method == "h2":
                 sys = (systems or {}).get(name)
-                per[s] = rms_h2(ride_system(veh, road, s, sys=sys, **fit_band_for(s, band)), band)
+                per[s] = rms_h2(ride_system(veh, road, s, sys=sys, band_hz=band), band)
             else:
                 raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
         values[name] = per

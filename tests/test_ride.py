@@ -336,3 +336,11 @@ def test_h2_refits_the_road_filters_outside_the_default_band(car, speed):
     quad = rms_quadrature(car, ROAD, speed)
     for k in RMS_KEYS:
         assert h2[k] == pytest.approx(quad[k], rel=0.02)
+
+
+def test_ride_system_itself_refits_for_its_band(car):
+    """ride_system at 2 m/s chooses the wider filter band on its own."""
+    sys = ride_system(car, ROAD, 2.0, band_hz=(0, 20))
+    assert sys.nstates > ride_system(car, ROAD, 10.0).nstates
+    assert rms_h2(sys)["bounce_acc_wk"] == pytest.approx(
+        rms_quadrature(car, ROAD, 2.0)["bounce_acc_wk"], rel=0.02)
