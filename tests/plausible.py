@@ -1,0 +1,65 @@
+"""Random plausible cars, the population of issue 8's campaigns.
+
+Every parameter of the canonical car is scaled by a log-uniform factor in
+[0.3, 3], the same factor on both sides (a designer's car is a left/right
+design: a 0.1 m bore on one side and 0.025 m on the other is not a
+plausible car), then every leaf by its own asymmetry factor, log-uniform in
+[0.8, 1.25], so nothing is exactly symmetric.  The polytropic index is drawn
+in its physical range [1, 1.4] and the rod stays below the bore.
+
+Randomness only through a seeded ``numpy.random.Generator``.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+import hisride
+
+LOW, HIGH = 0.3, 3.0
+ASYM = 1.25
+_SIDE_NAMES = {"left", "right", "cylinder_left", "cylinder_right"}
+
+
+def _log_uniform(rng, lo, hi) -> float:
+    return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+
+
+def _scaled(obj, rng, factors: dict, key: tuple):
+    """A copy of the dataclass tree ``obj``, every float scaled; ``key`` is the
+    side-free path, so mirrored fields share their design factor."""
+    if isinstance(obj, tuple):
+        # circuits are mirrored pairs: element k of every circuit shares a factor
+        return tuple(_scaled(o, rng, factors, key + (i if not isinstance(o, hisride.Circuit) else "c",))
+                     for i, o in enumerate(obj))
+    if not dataclasses.is_dataclass(obj):
+        return obj
+    changes = {}
+    for f in dataclasses.fields(obj):
+        val = getattr(obj, f.name)
+        sub = key + (("side",) if f.name in _SIDE_NAMES else (f.name,))
+        if isinstance(val, float):
+            if f.name == "polytropic_index":
+                changes[f.name] = float(rng.uniform(1.0, 1.4))
+                continue
+            if sub not in factors:
+                factors[sub] = _log_uniform(rng, LOW, HIGH)
+            changes[f.name] = val * factors[sub] * _log_uniform(rng, 1 / ASYM, ASYM)
+        elif dataclasses.is_dataclass(val) or isinstance(val, tuple):
+            changes[f.name] = _scaled(val, rng, factors, sub)
+    if "rod" in changes and changes["rod"] >= 0.9 * changes["bore"]:
+        changes["rod"] = changes["bore"] * float(rng.uniform(0.2, 0.8))
+    return dataclasses.replace(obj, **changes)
+
+
+def plausible_car(rng: np.random.Generator, base=None, name: str = "plausible"):
+    """A random plausible HIS half-car drawn with ``rng`` (module docstring)."""
+    base = hisride.typical() if base is None else base
+    return dataclasses.replace(_scaled(base, rng, {}, ()), name=name)
+
+
+def plausible_cars(n: int, seed: int = 2026):
+    """``n`` plausible cars from one seed (the campaign population)."""
+    rng = np.random.default_rng(seed)
+    return [plausible_car(rng, name=f"plausible-{i}") for i in range(n)]
