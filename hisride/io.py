@@ -31,7 +31,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from .params import (FIELD_UNITS, Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid,
-                     Hydraulics, Pipe, Valve, Vehicle)
+                     Hydraulics, Pipe, Valve, Vehicle, _check_name)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -150,8 +150,7 @@ def vehicle_from_dict(data: dict) -> Vehicle:
                                      err.value, err.allowed) from None
             raise
     name = data["name"]
-    if not isinstance(name, str) or not name or not name.isprintable():
-        raise ParameterError("name", name, "must be a non-empty printable string")
+    _check_name("name", name)
     return Vehicle(name, _build(Body, data["body"], "body"),
                    _build(Corner, data["left"], "left"),
                    _build(Corner, data["right"], "right"), hyd)

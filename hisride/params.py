@@ -17,11 +17,60 @@ Every constructor validates its fields and raises
 :class:`~hisride.errors.ParameterError` naming the field, the value and what
 is allowed.  :func:`hisride.load_vehicle` / :func:`hisride.save_vehicle`
 (module :mod:`hisride.io`) read and write the same structure as TOML.
+
+Plausibility bounds
+-------------------
+Every number must be a finite real (``bool`` is not a number) within the
+closed range below (machine-readable: :data:`FIELD_BOUNDS`).  The ranges hold
+the canonical car (``hisride/presets/typical.toml``) with any parameter scaled
+anywhere from 0.01 to 100 times, with room to spare, and reject values no car
+can have and that would overflow the models' numerics (a 1e300 m pipe, a
+1e-6 kg body).  The polytropic index keeps its physical range instead.
+
+==================  ==========  =======  =======  =============
+field               unit        min      max      canonical
+==================  ==========  =======  =======  =============
+mass                kg          1e-3     1e6      600
+roll_inertia        kg m^2      1e-6     1e8      250
+half_spacing        m           1e-3     1e3      0.75
+track_width         m           1e-3     1e3      1.5
+unsprung_mass       kg          1e-3     1e6      45
+tyre_stiffness      N/m         1        1e14     1.5e5
+tyre_damping        N s/m       0        1e12     100
+spring_stiffness    N/m         0        1e14     1.6e4
+damper              N s/m       0        1e12     0
+density             kg/m^3      1e-2     1e6      870
+viscosity           m^2/s       1e-9     10       3e-5
+bulk_modulus        Pa          1e3      1e13     1.5e9
+bore                m           1e-4     10       0.05
+rod                 m           1e-5     10       0.025
+volume_lower        m^3         1e-9     10       2e-4
+volume_upper        m^3         1e-9     10       1.5e-4
+resistance          Pa s/m^3    1        1e15     1.5e8, 1.2e8
+length              m           1e-4     1e3      1
+diameter            m           1e-5     10       0.025
+gas_volume          m^3         1e-9     10       8e-4
+pressure            Pa          1e2      1e10     1.5e6
+polytropic_index    -           1        2        1.4
+==================  ==========  =======  =======  =============
+
+Relations checked as well: rod < bore; the two ports of a circuit differ and
+no chamber belongs to two circuits (so there are at most two circuits);
+circuit names are unique, also after :func:`safe_name`; a chain holds at most
+:data:`MAX_ELEMENTS` elements.  The strut half-spacing b and the track width
+B share one range but no ratio is imposed (parameter sweeps vary them
+independently).
+
+Names (the vehicle's and each circuit's) are non-empty printable strings of
+at most :data:`MAX_NAME_LENGTH` characters; :func:`safe_name` turns one into
+an identifier python-control accepts as a system or signal name.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+import re
 from dataclasses import dataclass, replace
 from typing import Union
 
@@ -30,7 +79,8 @@ from .errors import ParameterError
 __all__ = [
     "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics", "Vehicle",
-    "FRICTION_MODELS", "SIDES", "CHAMBERS", "FIELD_UNITS",
+    "FRICTION_MODELS", "SIDES", "CHAMBERS", "FIELD_UNITS", "FIELD_BOUNDS",
+    "MAX_NAME_LENGTH", "MAX_ELEMENTS", "safe_name",
 ]
 
 FRICTION_MODELS = ("dissipative", "linear", "lossless")
@@ -45,29 +95,90 @@ FIELD_UNITS = {
     "resistance": "Pa s/m^3", "length": "m", "diameter": "m",
     "gas_volume": "m^3", "pressure": "Pa", "polytropic_index": "-",
 }
+
+#: Closed plausibility range (min, max) of every numeric field, in the unit
+#: of :data:`FIELD_UNITS`; a min of 0 means zero is allowed.  See the table in
+#: the module docstring.
+FIELD_BOUNDS = {
+    "mass": (1e-3, 1e6), "roll_inertia": (1e-6, 1e8),
+    "half_spacing": (1e-3, 1e3), "track_width": (1e-3, 1e3),
+    "unsprung_mass": (1e-3, 1e6), "tyre_stiffness": (1.0, 1e14),
+    "tyre_damping": (0.0, 1e12), "spring_stiffness": (0.0, 1e14), "damper": (0.0, 1e12),
+    "density": (1e-2, 1e6), "viscosity": (1e-9, 10.0), "bulk_modulus": (1e3, 1e13),
+    "bore": (1e-4, 10.0), "rod": (1e-5, 10.0),
+    "volume_lower": (1e-9, 10.0), "volume_upper": (1e-9, 10.0),
+    "resistance": (1.0, 1e15), "length": (1e-4, 1e3), "diameter": (1e-5, 10.0),
+    "gas_volume": (1e-9, 10.0), "pressure": (1e2, 1e10), "polytropic_index": (1.0, 2.0),
+}
+
+_BOUND_NOTES = {"polytropic_index": " (1 isothermal, 1.4 adiabatic air)"}
+
+#: Longest vehicle or circuit name [characters].
+MAX_NAME_LENGTH = 64
+#: Most elements in one chain (a circuit's, or a branch's) [-].
+MAX_ELEMENTS = 100
+
 SIDES = ("left", "right")
 CHAMBERS = ("lower", "upper")
+_PORT_TEXT = ("must be a Port or 'side.chamber' (side 'left' or 'right', chamber "
+              "'lower' or 'upper'), e.g. 'left.lower'")
 
 
-def _number(obj, name: str, *, unit: str, positive: bool = True,
+def _shown(value):
+    """``value``, or a stand-in when Python cannot ``repr`` it (an int of >4300 digits)."""
+    try:
+        repr(value)
+    except ValueError:
+        return f"<{type(value).__name__} too long to print>"
+    return value
+
+
+def _range_text(name: str, unit: str) -> str:
+    lo, hi = FIELD_BOUNDS[name]
+    unit = "(dimensionless)" if unit == "-" else unit
+    return f"must be a finite number in [{lo:g}, {hi:g}] {unit}{_BOUND_NOTES.get(name, '')}"
+
+
+def _number(obj, name: str, *, unit: str | None = None, positive: bool = True,
             allow_zero: bool = False) -> None:
-    """Check that ``obj.name`` is a finite real number in range; store it as float."""
+    """Check that ``obj.name`` is a finite real number in range; store it as float.
+
+    The range is :data:`FIELD_BOUNDS` ``[name]`` when the field is listed
+    there (``positive`` and ``allow_zero`` are then ignored); otherwise
+    ``> 0`` (``>= 0`` with ``allow_zero``; any finite number when not
+    ``positive``).  ``unit`` defaults to :data:`FIELD_UNITS` ``[name]``.
+    """
+    unit = FIELD_UNITS[name] if unit is None else unit
     value = getattr(obj, name)
     where = f"{type(obj).__name__}.{name}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(where, value, f"must be a real number [{unit}]")
-    if not math.isfinite(value):
-        raise ParameterError(where, value, f"must be finite [{unit}]")
-    if positive and (value < 0 or (value == 0 and not allow_zero)):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ParameterError(where, value, f"must be {bound} [{unit}]")
-    object.__setattr__(obj, name, float(value))
+    if name in FIELD_BOUNDS:
+        allowed = _range_text(name, unit)
+    elif positive:
+        allowed = f"must be a finite number {'>= 0' if allow_zero else '> 0'} [{unit}]"
+    else:
+        allowed = f"must be a finite number [{unit}]"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(where, _shown(value), f"{allowed}, not a {type(value).__name__}")
+    try:
+        x = float(value)
+    except (OverflowError, ValueError, TypeError):
+        raise ParameterError(where, _shown(value), allowed) from None
+    if not math.isfinite(x):
+        raise ParameterError(where, value, allowed)
+    if name in FIELD_BOUNDS:
+        lo, hi = FIELD_BOUNDS[name]
+        ok = lo <= x <= hi
+    else:
+        ok = not positive or x > 0 or (x == 0 and allow_zero)
+    if not ok:
+        raise ParameterError(where, value, allowed)
+    object.__setattr__(obj, name, x)
 
 
 def _choice(obj, name: str, allowed: tuple[str, ...]) -> None:
     value = getattr(obj, name)
-    if value not in allowed:
-        raise ParameterError(f"{type(obj).__name__}.{name}", value,
+    if not isinstance(value, str) or value not in allowed:
+        raise ParameterError(f"{type(obj).__name__}.{name}", _shown(value),
                              f"must be one of {', '.join(map(repr, allowed))}")
 
 
@@ -75,7 +186,80 @@ def _instance(obj, name: str, cls) -> None:
     value = getattr(obj, name)
     if not isinstance(value, cls):
         names = cls.__name__ if isinstance(cls, type) else " or ".join(c.__name__ for c in cls)
-        raise ParameterError(f"{type(obj).__name__}.{name}", value, f"must be a {names}")
+        raise ParameterError(f"{type(obj).__name__}.{name}", _shown(value), f"must be a {names}")
+
+
+def _sequence(obj, name: str, what: str, limit: int | None = None) -> tuple:
+    """``obj.name`` as a tuple, stored back; a ParameterError unless it is a
+    sequence (not a string or mapping) of at most ``limit`` items."""
+    value = getattr(obj, name)
+    where = f"{type(obj).__name__}.{name}"
+    if isinstance(value, (str, bytes, dict)):
+        raise ParameterError(where, value, f"must be a sequence of {what}")
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise ParameterError(where, _shown(value), f"must be a sequence of {what}") from None
+    if limit is not None and len(items) > limit:
+        raise ParameterError(where, f"<{len(items)} items>", f"must hold at most {limit} {what}")
+    object.__setattr__(obj, name, items)
+    return items
+
+
+def _check_name(where: str, value) -> None:
+    """A ParameterError unless ``value`` is a usable name (see :data:`MAX_NAME_LENGTH`)."""
+    allowed = f"must be a non-empty printable string of at most {MAX_NAME_LENGTH} characters"
+    if not isinstance(value, str) or not value or not value.isprintable():
+        raise ParameterError(where, _shown(value), allowed)
+    if len(value) > MAX_NAME_LENGTH:
+        raise ParameterError(where, value[:MAX_NAME_LENGTH] + "...", allowed)
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9_-]")
+
+
+def safe_name(text: str) -> str:
+    """An identifier for ``text`` that python-control accepts as a system or signal name.
+
+    Letters, digits, ``_`` and ``-`` are kept (ASCII only); every other
+    character becomes ``_`` (python-control rejects ``.`` in names and parses
+    ``sys.signal``, ``-signal`` and ``signal[i]`` in connection specs).  A
+    leading ``-`` (python-control's sign prefix) is preceded by ``_``, and
+    the result is never empty.
+
+    Parameters
+    ----------
+    text : str
+        Any name, e.g. a :class:`Vehicle` or :class:`Circuit` name.
+
+    Returns
+    -------
+    str
+        Matches ``[A-Za-z0-9_][A-Za-z0-9_-]*``.
+
+    Raises
+    ------
+    ParameterError
+        If ``text`` is not a string.
+
+    Examples
+    --------
+    >>> safe_name("car v1.2")
+    'car_v1_2'
+    >>> safe_name("-x")
+    '_-x'
+    """
+    if not isinstance(text, str):
+        raise ParameterError("name", text, "must be a string")
+    out = _UNSAFE.sub("_", text)
+    if not out or out[0] == "-":
+        out = "_" + out
+    return out
+
+
+def _suffixed(name: str, suffix: str) -> str:
+    """``name + suffix``, ``name`` shortened to keep within :data:`MAX_NAME_LENGTH`."""
+    return name[:MAX_NAME_LENGTH - len(suffix)] + suffix
 
 
 @dataclass(frozen=True)
@@ -102,10 +286,10 @@ class Body:
     track_width: float
 
     def __post_init__(self):
-        _number(self, "mass", unit="kg")
-        _number(self, "roll_inertia", unit="kg m^2")
-        _number(self, "half_spacing", unit="m")
-        _number(self, "track_width", unit="m")
+        _number(self, "mass")
+        _number(self, "roll_inertia")
+        _number(self, "half_spacing")
+        _number(self, "track_width")
 
 
 @dataclass(frozen=True)
@@ -135,11 +319,11 @@ class Corner:
     damper: float = 0.0
 
     def __post_init__(self):
-        _number(self, "unsprung_mass", unit="kg")
-        _number(self, "tyre_stiffness", unit="N/m")
-        _number(self, "tyre_damping", unit="N s/m", allow_zero=True)
-        _number(self, "spring_stiffness", unit="N/m", allow_zero=True)
-        _number(self, "damper", unit="N s/m", allow_zero=True)
+        _number(self, "unsprung_mass")
+        _number(self, "tyre_stiffness")
+        _number(self, "tyre_damping")
+        _number(self, "spring_stiffness")
+        _number(self, "damper")
 
 
 @dataclass(frozen=True)
@@ -161,9 +345,9 @@ class Fluid:
     bulk_modulus: float
 
     def __post_init__(self):
-        _number(self, "density", unit="kg/m^3")
-        _number(self, "viscosity", unit="m^2/s")
-        _number(self, "bulk_modulus", unit="Pa")
+        _number(self, "density")
+        _number(self, "viscosity")
+        _number(self, "bulk_modulus")
 
     @property
     def wave_speed(self) -> float:
@@ -202,10 +386,10 @@ class Cylinder:
     volume_upper: float
 
     def __post_init__(self):
-        _number(self, "bore", unit="m")
-        _number(self, "rod", unit="m")
-        _number(self, "volume_lower", unit="m^3")
-        _number(self, "volume_upper", unit="m^3")
+        _number(self, "bore")
+        _number(self, "rod")
+        _number(self, "volume_lower")
+        _number(self, "volume_upper")
         if self.rod >= self.bore:
             raise ParameterError("Cylinder.rod", self.rod,
                                  f"must be smaller than the bore ({self.bore} m)")
@@ -247,7 +431,7 @@ class Valve:
     resistance: float
 
     def __post_init__(self):
-        _number(self, "resistance", unit="Pa s/m^3")
+        _number(self, "resistance")
 
 
 @dataclass(frozen=True)
@@ -272,8 +456,8 @@ class Pipe:
     friction: str = "dissipative"
 
     def __post_init__(self):
-        _number(self, "length", unit="m")
-        _number(self, "diameter", unit="m")
+        _number(self, "length")
+        _number(self, "diameter")
         _choice(self, "friction", FRICTION_MODELS)
 
     @property
@@ -311,12 +495,9 @@ class Accumulator:
     polytropic_index: float = 1.4
 
     def __post_init__(self):
-        _number(self, "gas_volume", unit="m^3")
-        _number(self, "pressure", unit="Pa")
-        _number(self, "polytropic_index", unit="-")
-        if not 1.0 <= self.polytropic_index <= 2.0:
-            raise ParameterError("Accumulator.polytropic_index", self.polytropic_index,
-                                 "must lie in [1, 2] (1 isothermal, 1.4 adiabatic air)")
+        _number(self, "gas_volume")
+        _number(self, "pressure")
+        _number(self, "polytropic_index")
 
     @property
     def capacitance(self) -> float:
@@ -334,7 +515,7 @@ class Branch:
         The accumulator that terminates the branch.
     elements : tuple of Valve or Pipe
         Series elements from the junction to the accumulator, typically one
-        damper valve R_a.  May be empty.
+        damper valve R_a.  May be empty; at most :data:`MAX_ELEMENTS`.
     """
 
     accumulator: Accumulator
@@ -342,7 +523,7 @@ class Branch:
 
     def __post_init__(self):
         _instance(self, "accumulator", Accumulator)
-        object.__setattr__(self, "elements", tuple(self.elements))
+        _sequence(self, "elements", "Valves and Pipes", MAX_ELEMENTS)
         for i, element in enumerate(self.elements):
             if not isinstance(element, (Valve, Pipe)):
                 raise ParameterError(f"Branch.elements[{i}]", element,
@@ -394,11 +575,12 @@ class Circuit:
     Attributes
     ----------
     name : str
-        A label (e.g. ``"A"``).
+        A label (e.g. ``"A"``): printable, at most :data:`MAX_NAME_LENGTH`
+        characters, unique within its :class:`Hydraulics`.
     ports : tuple of Port
-        The two chambers the circuit joins.
+        The two chambers the circuit joins (``Port`` or ``"side.chamber"``).
     elements : tuple of Valve, Pipe or Branch
-        The chain, at least one element.
+        The chain, 1 to :data:`MAX_ELEMENTS` elements.
     """
 
     name: str
@@ -406,15 +588,25 @@ class Circuit:
     elements: tuple
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name or not self.name.isprintable():
-            raise ParameterError("Circuit.name", self.name, "must be a non-empty printable string")
-        ports = tuple(Port.parse(p) if isinstance(p, str) else p for p in self.ports)
-        if len(ports) != 2 or not all(isinstance(p, Port) for p in ports):
-            raise ParameterError("Circuit.ports", self.ports, "must be two Ports")
+        _check_name("Circuit.name", self.name)
+        given = self.ports
+        ports = _sequence(self, "ports", "two Ports")
+        if len(ports) != 2:
+            raise ParameterError("Circuit.ports", given, "must be two Ports")
+        parsed = []
+        for i, port in enumerate(ports):
+            try:
+                port = Port.parse(port) if isinstance(port, str) else port
+            except ParameterError:
+                port = None
+            if not isinstance(port, Port):
+                raise ParameterError(f"Circuit.ports[{i}]", ports[i], _PORT_TEXT)
+            parsed.append(port)
+        ports = tuple(parsed)
         if ports[0] == ports[1]:
-            raise ParameterError("Circuit.ports", self.ports, "must be two different chambers")
+            raise ParameterError("Circuit.ports", given, "must be two different chambers")
         object.__setattr__(self, "ports", ports)
-        object.__setattr__(self, "elements", tuple(self.elements))
+        _sequence(self, "elements", "Valves, Pipes and Branches", MAX_ELEMENTS)
         if not self.elements:
             raise ParameterError("Circuit.elements", self.elements,
                                  "must hold at least one element (an empty circuit is not a circuit)")
@@ -434,7 +626,9 @@ class Hydraulics:
     cylinder_left, cylinder_right : Cylinder
     circuits : tuple of Circuit
         No chamber may belong to two circuits; a chamber in no circuit is
-        taken as vented (it carries no pressure and adds no force).
+        taken as vented (it carries no pressure and adds no force).  Names
+        are unique, also after :func:`safe_name` (the models name their
+        states and signals by it).
     """
 
     fluid: Fluid
@@ -446,14 +640,23 @@ class Hydraulics:
         _instance(self, "fluid", Fluid)
         _instance(self, "cylinder_left", Cylinder)
         _instance(self, "cylinder_right", Cylinder)
-        object.__setattr__(self, "circuits", tuple(self.circuits))
+        _sequence(self, "circuits", "Circuits")
         if not self.circuits:
             raise ParameterError("Hydraulics.circuits", self.circuits,
                                  "must hold at least one circuit")
-        seen = {}
+        seen, names = {}, {}
         for i, circuit in enumerate(self.circuits):
             if not isinstance(circuit, Circuit):
                 raise ParameterError(f"Hydraulics.circuits[{i}]", circuit, "must be a Circuit")
+            key = safe_name(circuit.name)
+            if key in names:
+                j = names[key]
+                other = self.circuits[j].name
+                clash = "has the same name" if other == circuit.name else \
+                    f"({other!r}) has the same identifier {key!r} (safe_name)"
+                raise ParameterError(f"Hydraulics.circuits[{i}].name", circuit.name,
+                                     f"must be unique; circuit {j} {clash}")
+            names[key] = i
             for port in circuit.ports:
                 if port in seen:
                     raise ParameterError(f"Hydraulics.circuits[{i}].ports", str(port),
@@ -491,6 +694,8 @@ class Vehicle:
     Attributes
     ----------
     name : str
+        A label: printable, at most :data:`MAX_NAME_LENGTH` characters (the
+        models use :func:`safe_name` of it).
     body : Body
     left, right : Corner
     hydraulics : Hydraulics or None
@@ -503,8 +708,7 @@ class Vehicle:
     hydraulics: Hydraulics | None = None
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name or not self.name.isprintable():
-            raise ParameterError("Vehicle.name", self.name, "must be a non-empty printable string")
+        _check_name("Vehicle.name", self.name)
         _instance(self, "body", Body)
         _instance(self, "left", Corner)
         _instance(self, "right", Corner)
@@ -548,12 +752,14 @@ class Vehicle:
             circuits = tuple(replace(c, ports=tuple(Port(flip[p.side], p.chamber) for p in c.ports))
                              for c in h.circuits)
             h = Hydraulics(h.fluid, h.cylinder_right, h.cylinder_left, circuits)
-        return Vehicle(f"{self.name}-mirrored", self.body, self.right, self.left, h)
+        return Vehicle(_suffixed(self.name, "-mirrored"), self.body, self.right, self.left, h)
 
     def conventional(self, stiffness: float, damping: float, name: str | None = None) -> "Vehicle":
         """A conventional car: same body, wheels and tyres, the struts replaced
-        by a spring ``stiffness`` [N/m] and a damper ``damping`` [N s/m] per side."""
+        by a spring ``stiffness`` [N/m] and a damper ``damping`` [N s/m] per side
+        (both within :data:`FIELD_BOUNDS`); ``name`` defaults to the car's name
+        + ``"-conventional"``."""
         corners = [replace(c, spring_stiffness=stiffness, damper=damping)
                    for c in (self.left, self.right)]
-        return Vehicle(name or f"{self.name}-conventional", self.body, *corners, None)
+        return Vehicle(name or _suffixed(self.name, "-conventional"), self.body, *corners, None)
 
