@@ -25,12 +25,12 @@ from scipy import linalg
 
 from .errors import ModelError, ParameterError
 from .iso2631 import weighting_abs, weighting_block
-from .params import Vehicle
+from .params import Vehicle, safe_name
 from .road import Road, check_speed, fit_band_for, road_block, spectral_matrix
 from .statespace import ROAD_INPUTS, vehicle_blocks
-from .vehicle import OUTPUTS, check_band, check_freqs_hz, output_frf
+from .vehicle import OUTPUTS, check_band, check_freqs_hz, check_vehicle, output_frf
 
-__all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle",
+__all__ = ["RMS_KEYS", "check_road", "check_speeds", "finite_rms", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle",
            "rms_h2", "band_gramian", "adaptive_quad", "RideRMS", "rms_table", "Simulation",
            "simulate"]
 
@@ -38,6 +38,42 @@ __all__ = ["RMS_KEYS", "response_psd", "rms_quadrature", "ride_system", "weighte
 RMS_KEYS = ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
             "deflection_left", "deflection_right", "bounce_acc", "roll_acc")
 _WEIGHTED = {"bounce_acc_wk": ("bounce_acc", "Wk"), "roll_acc_we": ("roll_acc", "We")}
+
+
+def check_road(road, name: str = "road") -> Road:
+    """``road`` if it is a :class:`~hisride.road.Road`, else ParameterError."""
+    if not isinstance(road, Road):
+        raise ParameterError(name, road, "must be a hisride Road (hisride.Road(), "
+                                         "hisride.Road.iso8608('C'), ...)")
+    return road
+
+
+def _check_method(method, allowed: tuple) -> str:
+    if not isinstance(method, str) or method not in allowed:
+        raise ParameterError("method", method, f"must be one of {', '.join(map(repr, allowed))}")
+    return method
+
+
+def check_speeds(speeds, name: str = "speeds") -> tuple:
+    """A non-empty sequence of distinct speeds, each within the plausible range [m/s]."""
+    if isinstance(speeds, (str, bytes)) or not hasattr(speeds, "__iter__"):
+        raise ParameterError(name, speeds, "must be a sequence of speeds [m/s], e.g. [10, 30]")
+    out = tuple(check_speed(s, name) for s in speeds)
+    if not out:
+        raise ParameterError(name, speeds, "must hold at least one speed [m/s]")
+    if len(set(out)) != len(out):
+        raise ParameterError(name, speeds, "must be distinct speeds [m/s]")
+    return out
+
+
+def finite_rms(values: dict, v: Vehicle, road: Road, speed: float) -> dict:
+    """``values`` if every RMS is finite, else ModelError naming the inputs."""
+    bad = [k for k, x in values.items() if not math.isfinite(x)]
+    if bad:
+        raise ModelError(f"non-finite RMS of {', '.join(bad)} for vehicle {v.name!r} at "
+                         f"{speed:g} m/s on the road c = {road.c:g}, w = {road.w:g}: an input "
+                         "is outside the range the model can evaluate")
+    return values
 
 
 def response_psd(v: Vehicle, road: Road, speed: float, freqs_hz, method: str = "exact") -> dict:
@@ -59,8 +95,11 @@ def response_psd(v: Vehicle, road: Road, speed: float, freqs_hz, method: str = "
     dict
         {name: ndarray (n,)} in unit^2/Hz: (m/s^2)^2/Hz, (rad/s^2)^2/Hz, N^2/Hz, m^2/Hz.
     """
+    check_vehicle(v)
+    check_road(road)
+    check_speed(speed)
     f = check_freqs_hz(freqs_hz)
-    h = output_frf(v, f, method=method)                      # (n, 6, 2)
+    h = output_frf(v, f, method=_check_method(method, ("exact", "ss")))   # (n, 6, 2)
     s_xi = spectral_matrix(road, f, speed, v.body.track_width)
     s_r = np.einsum("nij,njk,nik->ni", np.conj(h), s_xi, h).real
     out = {name: s_r[:, i] for i, name in enumerate(OUTPUTS)}
@@ -165,19 +204,26 @@ def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
     dict
         {name: RMS} in m/s^2, rad/s^2, N, m.
     """
+    check_vehicle(v)
+    check_road(road)
     lo, hi = check_band(band_hz)
     if not math.isfinite(hi):
         raise ParameterError("band_hz", band_hz, "must be finite for quadrature "
                                                  "(the full-band RMS needs the H2 method)")
-    check_speed(speed)
+    speed = check_speed(speed)
+    _check_method(method, ("exact", "ss"))
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-12 <= rtol <= 0.1:
+        raise ParameterError("rtol", rtol, "must be a number in [1e-12, 0.1]")
 
     def integrand(f):
         psd = response_psd(v, road, speed, f, method=method)
         return np.column_stack([psd[k] for k in RMS_KEYS])
 
-    bps = list(resonances or []) + list(np.linspace(lo, hi, 9)[1:-1])
-    ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps)
-    return {k: float(math.sqrt(max(m, 0.0))) for k, m in zip(RMS_KEYS, ms)}
+    bps = [f for f in (resonances or []) if math.isfinite(f)] + list(np.linspace(lo, hi, 9)[1:-1])
+    with np.errstate(all="ignore"):   # a non-finite result is reported just below
+        ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps)
+    return finite_rms({k: float(math.sqrt(max(m, 0.0))) if math.isfinite(m) else math.nan
+                       for k, m in zip(RMS_KEYS, ms)}, v, road, speed)
 
 
 def ride_system(v: Vehicle, road: Road, speed: float, sys=None, band_hz=(0.0, 20.0),
@@ -211,12 +257,15 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, band_hz=(0.0, 20
         Inputs ``w_in``, ``w_anti`` (unit-intensity white noise), outputs
         :data:`RMS_KEYS`.
     """
+    check_vehicle(v)
+    check_road(road)
+    speed = check_speed(speed)
     fit = road_fit or fit_band_for(speed, check_band(band_hz))
     # one flat interconnect (no nesting): it is the expensive step of a design sweep
     blocks = [road_block(road, v.body.track_width, speed, **fit), *_weighted_blocks(v, sys)]
     return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
                                 inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
-                                name=f"ride_{v.name}_{speed:g}", check_unused=False)
+                                name=safe_name(f"ride_{v.name}_{speed:g}"), check_unused=False)
 
 
 def _weighted_blocks(v: Vehicle, sys=None) -> list:
@@ -232,7 +281,7 @@ def weighted_vehicle(v: Vehicle, sys=None) -> control.StateSpace:
     """
     return control.interconnect(_weighted_blocks(v, sys), inplist=list(ROAD_INPUTS),
                                 outlist=list(RMS_KEYS), inputs=list(ROAD_INPUTS),
-                                outputs=list(RMS_KEYS), name=f"weighted_{v.name}",
+                                outputs=list(RMS_KEYS), name=safe_name(f"weighted_{v.name}"),
                                 check_unused=False)
 
 
@@ -290,8 +339,9 @@ def simulate(v: Vehicle, road: Road, speed: float, duration: float, fs: float,
         Record length [s].
     fs : float
         Sampling rate [Hz].  forced_response holds the input linearly between
-        samples, which lowers the power of a line at f by about
-        sinc^2(f / fs): use fs >= 20 f_max to keep that below 1 %.
+        samples, which lowers the amplitude of a line at f by about
+        sinc^2(f / fs) and its power by sinc^4 (1.6 % at f = fs / 20): use
+        fs >= 20 f_max.
     rng : numpy.random.Generator
     f_max : float
         Highest road frequency synthesised [Hz] (default 20, the paper's band).
@@ -299,6 +349,12 @@ def simulate(v: Vehicle, road: Road, speed: float, duration: float, fs: float,
         The vehicle's LTI model.
     """
     from .road import profiles
+    check_vehicle(v)
+    check_road(road)
+    speed = check_speed(speed)
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError("rng", rng, "must be a numpy.random.Generator "
+                                         "(numpy.random.default_rng(seed))")
     t, xi, xidot = profiles(road, v.body.track_width, speed, duration, fs, rng, f_max)
     system = weighted_vehicle(v, sys)
     u = np.vstack([xi, xidot])
@@ -387,6 +443,9 @@ def rms_h2(system: control.StateSpace, band_hz=(0.0, 20.0)) -> dict:
     ModelError
         If the system is unstable or has feedthrough (infinite variance).
     """
+    if not isinstance(system, control.StateSpace):
+        raise ParameterError("system", system, "must be a control.StateSpace "
+                                               "(e.g. from hisride.ride_system)")
     a, b, c, d = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
     if np.any(d != 0):
         bad = [system.output_labels[i] for i in np.where(np.any(d != 0, axis=1))[0]]
@@ -454,10 +513,14 @@ def rms_table(vehicles: dict, road: Road, speeds, band_hz=(0.0, 20.0),
     resonances : dict, optional
         {name: [f_hz, ..]} quadrature breakpoints.
     """
+    if not isinstance(vehicles, dict) or not vehicles:
+        raise ParameterError("vehicles", vehicles, "must be a non-empty dict {name: Vehicle}")
+    for name, veh in vehicles.items():
+        check_vehicle(veh, f"vehicles[{name!r}]")
+    check_road(road)
     band = check_band(band_hz)
-    speeds = tuple(check_speed(s) for s in speeds)
-    if not speeds:
-        raise ParameterError("speeds", speeds, "must hold at least one speed [m/s]")
+    speeds = check_speeds(speeds)
+    _check_method(method, ("quadrature", "h2"))
     values = {}
     for name, veh in vehicles.items():
         per = {}
@@ -465,10 +528,9 @@ def rms_table(vehicles: dict, road: Road, speeds, band_hz=(0.0, 20.0),
             if method == "quadrature":
                 per[s] = rms_quadrature(veh, road, s, band,
                                         resonances=(resonances or {}).get(name))
-            elif method == "h2":
-                sys = (systems or {}).get(name)
-                per[s] = rms_h2(ride_system(veh, road, s, sys=sys, band_hz=band), band)
             else:
-                raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
+                sys = (systems or {}).get(name)
+                per[s] = finite_rms(rms_h2(ride_system(veh, road, s, sys=sys, band_hz=band),
+                                           band), veh, road, s)
         values[name] = per
     return RideRMS(method, band, road, speeds, values)

@@ -38,6 +38,10 @@ ISO8608_CLASSES = {k: 16e-6 * 4 ** i for i, k in enumerate("ABCDEFGH")}
 ISO8608_N0 = 0.1
 
 
+#: Largest roughness coefficient accepted [m^2 (cycles/m)^(2w-1)]: 60x ISO 8608 class H.
+C_MAX = 1e-2
+
+
 @dataclass(frozen=True)
 class Road:
     """A single-slope road, S(kappa) = c |kappa|^-2w (seed paper, eq. 1).
@@ -45,7 +49,7 @@ class Road:
     Attributes
     ----------
     c : float
-        Roughness coefficient [m^3 (cycles/m)^(2w - 1)], the paper's
+        Roughness coefficient [m^2 (cycles/m)^(2w - 1)], 0 < c <= :data:`C_MAX`; the paper's
         m^0.5 cycle^1.5 for w = 1.25.  Default: the paper's "average" road,
         50e-8.
     w : float
@@ -60,8 +64,11 @@ class Road:
     sided: str = "one"
 
     def __post_init__(self):
-        _number(self, "c", unit="m^3 (cycle/m)^(2w-1)")
+        _number(self, "c", unit="m^2 (cycle/m)^(2w-1)")
         _number(self, "w", unit="-")
+        if not self.c <= C_MAX:
+            raise ParameterError("Road.c", self.c, f"must lie in (0, {C_MAX:g}] "
+                                 "[m^2 (cycle/m)^(2w-1)] (ISO 8608 class H is 1.6e-4)")
         if not 0.5 < self.w <= 3.0:
             raise ParameterError("Road.w", self.w, "must lie in (0.5, 3] (an isotropic "
                                  "single-slope road needs w > 0.5)")
@@ -82,7 +89,7 @@ class Road:
 
     @property
     def one_sided_c(self) -> float:
-        """The coefficient of the one-sided PSD [m^3 (cycle/m)^(2w-1)]."""
+        """The coefficient of the one-sided PSD [m^2 (cycle/m)^(2w-1)]."""
         return self.c * (2.0 if self.sided == "two" else 1.0)
 
     def spatial_psd(self, kappa) -> np.ndarray:
@@ -143,12 +150,23 @@ def temporal_psd(road: Road, freqs_hz, speed: float) -> np.ndarray:
     return road.spatial_psd(f / speed) / speed
 
 
+#: Plausible vehicle speeds [m/s]: 0.1 m/s (walking pace / 14) to 150 m/s (540 km/h).
+SPEED_RANGE = (0.1, 150.0)
+
+
 def check_speed(speed, name: str = "speed") -> float:
-    """Validate a vehicle speed [m/s]: a finite number > 0."""
-    if isinstance(speed, bool) or not isinstance(speed, (int, float, np.floating)) \
-            or not math.isfinite(speed) or speed <= 0:
-        raise ParameterError(name, speed, "must be a finite number > 0 [m/s]")
-    return float(speed)
+    """Validate a vehicle speed [m/s]: a number within :data:`SPEED_RANGE`."""
+    lo, hi = SPEED_RANGE
+    allowed = f"must be a number in [{lo:g}, {hi:g}] [m/s]"
+    if isinstance(speed, bool) or not isinstance(speed, (int, float, np.integer, np.floating)):
+        raise ParameterError(name, speed, allowed)
+    try:
+        x = float(speed)
+    except OverflowError:
+        raise ParameterError(name, speed, allowed) from None
+    if not lo <= x <= hi:   # also refuses NaN
+        raise ParameterError(name, speed, allowed)
+    return x
 
 
 def spectral_matrix(road: Road, freqs_hz, speed: float, track_width: float) -> np.ndarray:

@@ -20,7 +20,8 @@ from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_st
                         stiffness_matrix, strut_rows)
 from .params import Vehicle
 
-__all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "check_freqs_hz", "check_band",
+__all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "MAX_FREQS", "check_vehicle",
+           "check_freqs_hz", "check_band",
            "dynamic_stiffness", "road_forcing", "frf", "output_frf", "outputs_from_frf",
            "named_frf"]
 
@@ -34,14 +35,34 @@ OUTPUTS = ("bounce_acc", "roll_acc", "tyre_force_left", "tyre_force_right",
 PAPER_OUTPUTS = (0, 1, 2, 4)
 
 
+#: Most frequencies per call of the exact model (a batched 4x4 solve holds
+#: about 6 kB per frequency: 2.5e5 points is 1.5 GB; split longer grids).
+MAX_FREQS = 250_000
+
+
+def check_vehicle(v, name: str = "v") -> Vehicle:
+    """``v`` if it is a :class:`~hisride.params.Vehicle`, else ParameterError."""
+    if not isinstance(v, Vehicle):
+        raise ParameterError(name, v, "must be a hisride Vehicle (hisride.typical(), "
+                                      "hisride.load_vehicle(path), ...)")
+    return v
+
+
 def check_freqs_hz(freqs_hz, name: str = "freqs_hz") -> np.ndarray:
-    """Validate frequencies in Hz: a finite, non-negative 1-D array."""
+    """Validate frequencies in Hz: a finite, non-negative, real 1-D array of at
+    most :data:`MAX_FREQS` points."""
+    if isinstance(freqs_hz, (str, bytes)) or np.iscomplexobj(freqs_hz):
+        raise ParameterError(name, freqs_hz, "must be an array of real numbers [Hz]")
     try:
         f = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(name, freqs_hz, "must be an array of numbers [Hz]") from None
     if f.ndim != 1 or f.size == 0:
         raise ParameterError(name, freqs_hz, "must be a non-empty 1-D array [Hz]")
+    if f.size > MAX_FREQS:
+        raise ParameterError(name, f"<{f.size} frequencies>",
+                             f"must hold at most {MAX_FREQS} frequencies per call "
+                             "(split the grid)")
     if not np.all(np.isfinite(f)) or np.any(f < 0):
         raise ParameterError(name, freqs_hz, "must be finite and >= 0 [Hz]")
     return f
@@ -123,6 +144,7 @@ def road_forcing(v: Vehicle, s) -> np.ndarray:
 
 
 def _exact_frf(v: Vehicle, freqs_hz) -> tuple[np.ndarray, np.ndarray]:
+    check_vehicle(v)
     f = check_freqs_hz(freqs_hz)
     s = 2j * np.pi * f
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -165,6 +187,7 @@ def frf(v: Vehicle, freqs_hz, method: str = "exact") -> np.ndarray:
     >>> bool(abs(t[0, 2, 0] + t[0, 2, 1] - 1) < 1e-9)  # static: body follows the road
     True
     """
+    check_vehicle(v)
     if method == "exact":
         return _exact_frf(v, freqs_hz)[1]
     if method == "ss":
@@ -208,6 +231,7 @@ def output_frf(v: Vehicle, freqs_hz, method: str = "exact", paper: bool = False)
         Per unit road height at the left and right tyre: m/s^2/m, rad/s^2/m,
         N/m and m/m.
     """
+    check_vehicle(v)
     if method == "exact":
         s, t = _exact_frf(v, freqs_hz)
         h = outputs_from_frf(v, s, t)
@@ -225,6 +249,7 @@ def named_frf(v: Vehicle, freqs_hz, method: str = "exact") -> dict:
     Names are the DOFs (y_wl, y_wr, y, theta) and :data:`OUTPUTS`; the
     last axis is the road input (left, right).
     """
+    check_vehicle(v)
     if method == "exact":
         s, t = _exact_frf(v, freqs_hz)
         h = outputs_from_frf(v, s, t)

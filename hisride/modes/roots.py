@@ -25,7 +25,7 @@ from ..errors import ConvergenceError, ModelError, ParameterError
 from ..hydraulics.network import his_stiffness
 from ..mechanics import DOFS, damping_matrix, mass_matrix, stiffness_matrix
 from ..params import Vehicle
-from ..vehicle import dynamic_stiffness, road_forcing
+from ..vehicle import check_vehicle, dynamic_stiffness, road_forcing
 from .identify import MODE_LABELS, Modes, assign, build_modes, participation
 
 __all__ = ["conventional_modes", "exact_modes", "lti_modes", "exact_residues", "lti_residues"]
@@ -34,10 +34,7 @@ __all__ = ["conventional_modes", "exact_modes", "lti_modes", "exact_residues", "
 MAX_CANDIDATES = 12
 
 
-def _check_vehicle(v) -> Vehicle:
-    if not isinstance(v, Vehicle):
-        raise ParameterError("v", v, "must be a hisride Vehicle")
-    return v
+_check_vehicle = check_vehicle
 
 
 def lti_residues(sys):

@@ -1,0 +1,55 @@
+"""Library entry points validate their arguments (issue 8, item 4)."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import hisride
+from hisride.ride import check_speeds
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda car: hisride.frf(None, [1.0]), "v"),
+    (lambda car: hisride.output_frf("typical", [1.0]), "v"),
+    (lambda car: hisride.frf(car, [1 + 1j]), "freqs_hz"),
+    (lambda car: hisride.frf(car, "1,2"), "freqs_hz"),
+    (lambda car: hisride.frf(car, np.zeros(hisride.vehicle.MAX_FREQS + 1)), "freqs_hz"),
+    (lambda car: hisride.rms_quadrature(car, None, 10), "road"),
+    (lambda car: hisride.rms_quadrature(car, hisride.Road(), 10, rtol=None), "rtol"),
+    (lambda car: hisride.rms_quadrature(car, hisride.Road(), 10, rtol=math.nan), "rtol"),
+    (lambda car: hisride.rms_quadrature(car, hisride.Road(), 1e300), "speed"),
+    (lambda car: hisride.rms_quadrature(car, hisride.Road(), 1e-300), "speed"),
+    (lambda car: hisride.rms_quadrature(car, hisride.Road(), math.nan), "speed"),
+    (lambda car: hisride.rms_table(None, hisride.Road(), [10]), "vehicles"),
+    (lambda car: hisride.rms_table({"his": None}, hisride.Road(), [10]), "vehicles['his']"),
+    (lambda car: hisride.rms_table({"his": car}, hisride.Road(), 10), "speeds"),
+    (lambda car: hisride.rms_table({"his": car}, hisride.Road(), [10, 10]), "speeds"),
+    (lambda car: hisride.rms_table({"his": car}, hisride.Road(), [10], method="bogus"), "method"),
+    (lambda car: hisride.rms_h2(None), "system"),
+    (lambda car: hisride.simulate(car, hisride.Road(), 10, 1.0, 100.0, rng=1), "rng"),
+    (lambda car: hisride.Road(c=1e300), "Road.c"),
+    (lambda car: hisride.exact_modes(None), "v"),
+    (lambda car: hisride.fleet(car, method="bogus"), "method"),
+    (lambda car: hisride.equivalent(car, "roll", tol=None), "tol"),
+])
+def test_bad_arguments_raise_parameter_error_naming_them(car, call, field):
+    with pytest.raises(hisride.ParameterError) as err:
+        call(car)
+    assert err.value.field == field
+
+
+def test_fractional_speeds_and_dotted_names_work_with_h2(car):
+    """python-control refuses '.' in system names: 12.5 m/s and 'car v1.2' used to fail."""
+    v = dataclasses.replace(car, name="car v1.2")
+    table = hisride.rms_table({"car v1.2": v}, hisride.Road(), [12.5], method="h2")
+    quad = hisride.rms_quadrature(v, hisride.Road(), 12.5)
+    got = table.values["car v1.2"][12.5]
+    for key in ("bounce_acc_wk", "tyre_force_left"):
+        assert got[key] == pytest.approx(quad[key], rel=0.01)
+
+
+def test_speeds_are_checked_as_a_sequence():
+    assert check_speeds([10, 12.5]) == (10.0, 12.5)
+    with pytest.raises(hisride.ParameterError, match="at least one"):
+        check_speeds([])
