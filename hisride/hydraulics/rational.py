@@ -38,11 +38,27 @@ wasted and the block has D = 0.
 
 States are scaled (pressures in MPa, flows in 0.1 L/s) so that the matrices
 are well conditioned.
+
+Per-pipe orders
+---------------
+``branches`` and ``segments`` apply to every pipe; ``orders`` overrides them
+pipe by pipe, keyed by the pipe's field path (:func:`pipe_paths`, e.g.
+``"hydraulics.circuits[0].elements[1]"``).  :func:`hisride.lti` uses this to
+refine only the pipes that need it (:mod:`hisride.order`).
+
+The same network in the frequency domain
+----------------------------------------
+:func:`pipe_chain` and :func:`volume_stiffness` give the transfer matrix of a
+rational pipe and the volume stiffness s Z(s) of a rational circuit, element
+by element as :mod:`hisride.hydraulics.network` does for the exact model.
+They are the frequency response of this block, without building it: the
+order selection evaluates many candidate orders with them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Mapping
 
 import control
 import numpy as np
@@ -50,11 +66,13 @@ from scipy import special
 
 from ..errors import ParameterError
 from ..params import Branch, Circuit, Fluid, Hydraulics, Pipe, Valve
-from .network import chamber_capacitance, port_areas
+from .elements import multiply
+from .network import chamber_capacitance, port_areas, total_capacitance
 
-__all__ = ["DEFAULT_BRANCHES", "DEFAULT_SEGMENTS", "pipe_branches", "Network",
-           "circuit_network", "circuit_block", "his_block", "branch_inertances", "PRESSURE_UNIT",
-           "FLOW_UNIT"]
+__all__ = ["DEFAULT_BRANCHES", "DEFAULT_SEGMENTS", "pipe_branches", "pipe_paths",
+           "check_orders", "Network", "circuit_network", "circuit_block", "his_block",
+           "branch_inertances", "state_count", "pipe_chain", "volume_stiffness",
+           "PRESSURE_UNIT", "FLOW_UNIT"]
 
 #: Default number of exact radial-mode branches per pipe (plus one remainder branch).
 DEFAULT_BRANCHES = 3
@@ -87,8 +105,7 @@ def pipe_branches(pipe: Pipe, fluid: Fluid, branches: int = DEFAULT_BRANCHES):
         return np.array([rho / area]), np.array([0.0])
     if pipe.friction == "linear":
         return np.array([rho / area]), np.array([r_dc])
-    if not isinstance(branches, (int, np.integer)) or branches < 0:
-        raise ParameterError("branches", branches, "must be an integer >= 0")
+    branches = _check_int("branches", branches, 0)
     alpha = special.jn_zeros(0, branches) if branches else np.zeros(0)
     g = 4 * area / (rho * alpha ** 2)
     a = fluid.viscosity * alpha ** 2 / pipe.radius ** 2
@@ -136,28 +153,37 @@ class Network:
         self.resistors.append((node, new, pending))
         return new
 
-    def walk(self, elements, node: int, fluid: Fluid, branches: int, segments: int):
-        """Lay a chain of elements from ``node``; returns (node, pending R)."""
+    def walk(self, elements, node: int, fluid: Fluid, branches: int, segments: int,
+             path: str = "", orders: Mapping | None = None):
+        """Lay a chain of elements from ``node``; returns (node, pending R).
+
+        ``path`` is the chain's field path (``"hydraulics.circuits[0]"``);
+        a pipe whose path ``f"{path}.elements[i]"`` is in ``orders`` takes
+        that ``(branches, segments)`` instead of the uniform ones.
+        """
         pending = 0.0
         beta = fluid.bulk_modulus
-        for e in elements:
+        for i, e in enumerate(elements):
+            here = f"{path}.elements[{i}]"
             if isinstance(e, Valve):
                 pending += e.resistance
             elif isinstance(e, Pipe):
-                ell = e.length / segments
+                nbr, nseg = _order_of(here, branches, segments, orders)
+                ell = e.length / nseg
                 half = e.area * ell / beta / 2
-                inert, res = pipe_branches(e, fluid, branches)
+                inert, res = pipe_branches(e, fluid, nbr)
                 node = self.attach(node, pending, half)
                 pending = 0.0
-                for k in range(segments):
-                    nxt = self.node(half if k == segments - 1 else 2 * half)
+                for k in range(nseg):
+                    nxt = self.node(half if k == nseg - 1 else 2 * half)
                     for lk, rk in zip(inert, res):
                         self.banks.append((node, nxt, lk * ell, rk * ell))
                     node = nxt
             elif isinstance(e, Branch):
                 junction = node if pending == 0 else self.attach(node, pending, 0.0)
                 pending = 0.0
-                end, tail = self.walk(e.elements, junction, fluid, branches, segments)
+                end, tail = self.walk(e.elements, junction, fluid, branches, segments,
+                                      here, orders)
                 self.attach(end, tail, e.accumulator.capacitance)
                 node = junction
             else:  # pragma: no cover - Circuit validates its elements
@@ -165,15 +191,112 @@ class Network:
         return node, pending
 
 
+def _order_of(path: str, branches: int, segments: int, orders: Mapping | None):
+    if orders and path in orders:
+        return orders[path]
+    return branches, segments
+
+
+def _check_int(name: str, value, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ParameterError(name, value, f"must be an integer >= {low}")
+    return int(value)
+
+
+def pipe_paths(hyd: Hydraulics) -> list:
+    """Every pipe of the circuits with its field path, in the order of the network walk.
+
+    Returns
+    -------
+    list of (str, Pipe)
+        e.g. ``("hydraulics.circuits[0].elements[1]", Pipe(...))``; a pipe
+        inside a branch is ``"...elements[2].elements[1]"``.
+
+    Examples
+    --------
+    >>> import hisride
+    >>> [p for p, _ in pipe_paths(hisride.typical().hydraulics)][:2]
+    ['hydraulics.circuits[0].elements[1]', 'hydraulics.circuits[0].elements[3]']
+    """
+    out = []
+
+    def visit(elements, path):
+        for i, e in enumerate(elements):
+            if isinstance(e, Pipe):
+                out.append((f"{path}.elements[{i}]", e))
+            elif isinstance(e, Branch):
+                visit(e.elements, f"{path}.elements[{i}]")
+
+    for ci, circuit in enumerate(hyd.circuits):
+        visit(circuit.elements, _circuit_path(ci))
+    return out
+
+
+def _circuit_path(index: int) -> str:
+    return f"hydraulics.circuits[{index}]"
+
+
+def check_orders(hyd: Hydraulics, orders: Mapping | None) -> dict:
+    """Validate per-pipe orders: {pipe path: (branches >= 0, segments >= 1)}.
+
+    Raises
+    ------
+    ParameterError
+        If a key is not a pipe path of ``hyd`` (see :func:`pipe_paths`) or a
+        value is not a pair of integers in range.
+    """
+    if orders is None:
+        return {}
+    if not isinstance(orders, Mapping):
+        raise ParameterError("orders", orders, "must be a mapping {pipe path: (branches, segments)}")
+    known = {p for p, _ in pipe_paths(hyd)}
+    out = {}
+    for path, order in orders.items():
+        if path not in known:
+            raise ParameterError("orders", path, "must be a pipe path of the circuits, one of "
+                                 + ", ".join(sorted(known)))
+        try:
+            nbr, nseg = order
+        except (TypeError, ValueError):
+            raise ParameterError(f"orders[{path!r}]", order,
+                                 "must be a pair (branches, segments)") from None
+        out[path] = (_check_int(f"orders[{path!r}].branches", nbr, 0),
+                     _check_int(f"orders[{path!r}].segments", nseg, 1))
+    return out
+
+
+def _circuit_index(circuit: Circuit, hyd: Hydraulics) -> int:
+    for i, c in enumerate(hyd.circuits):
+        if c is circuit:
+            return i
+    for i, c in enumerate(hyd.circuits):
+        if c == circuit:
+            return i
+    raise ParameterError("circuit", circuit.name, "must be one of hyd.circuits")
+
+
 def circuit_network(circuit: Circuit, hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
-                    segments: int = DEFAULT_SEGMENTS) -> Network:
-    """The lumped network of one circuit, chambers included."""
-    if not isinstance(segments, (int, np.integer)) or segments < 1:
-        raise ParameterError("segments", segments, "must be an integer >= 1")
+                    segments: int = DEFAULT_SEGMENTS, orders: Mapping | None = None) -> Network:
+    """The lumped network of one circuit, chambers included.
+
+    Parameters
+    ----------
+    circuit : Circuit
+        One of ``hyd.circuits``.
+    hyd : Hydraulics
+    branches, segments : int
+        Pipe model order (:func:`pipe_branches`; Pi-sections per pipe).
+    orders : mapping, optional
+        Per-pipe ``(branches, segments)`` by pipe path (:func:`pipe_paths`),
+        overriding the uniform order for those pipes.
+    """
+    segments = _check_int("segments", segments, 1)
+    orders = check_orders(hyd, orders)
     cch = chamber_capacitance(circuit, hyd)
     net = Network([], [], [], [])
     start = net.node(float(cch[0]))
-    end, pending = net.walk(circuit.elements, start, hyd.fluid, branches, segments)
+    path = _circuit_path(_circuit_index(circuit, hyd)) if orders else ""
+    end, pending = net.walk(circuit.elements, start, hyd.fluid, branches, segments, path, orders)
     last = net.attach(end, pending, float(cch[1]))
     if last == start:
         raise ParameterError("circuit.elements", circuit.name,
@@ -263,7 +386,8 @@ def _eliminate_invariant(a, b, c, caps_dyn, nd):
 
 
 def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
-              segments: int = DEFAULT_SEGMENTS, name: str = "his") -> control.StateSpace:
+              segments: int = DEFAULT_SEGMENTS, name: str = "his",
+              orders: Mapping | None = None) -> control.StateSpace:
     """All circuits of the HIS as one passive LTI block.
 
     ::
@@ -289,6 +413,8 @@ def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
         Pi-sections per pipe.
     name : str
         System name for ``control.interconnect``.
+    orders : mapping, optional
+        Per-pipe ``(branches, segments)`` by pipe path (:func:`pipe_paths`).
 
     Returns
     -------
@@ -299,7 +425,8 @@ def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
     # their parallel connection, stacked here directly (the same system as
     # control.interconnect of the circuit_block s with summing junctions,
     # tested, at a fraction of the cost).
-    parts = [_circuit_parts(c, hyd, branches, segments) for c in hyd.circuits]
+    orders = check_orders(hyd, orders)
+    parts = [_circuit_parts(c, hyd, branches, segments, orders) for c in hyd.circuits]
     n = sum(p[0].shape[0] for p in parts)
     a_all = np.zeros((n, n))
     b_all = np.vstack([p[1] for p in parts])
@@ -321,13 +448,14 @@ def his_block(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
 
 
 
-def _circuit_parts(circuit: Circuit, hyd: Hydraulics, branches: int, segments: int):
+def _circuit_parts(circuit: Circuit, hyd: Hydraulics, branches: int, segments: int,
+                   orders: Mapping | None = None):
     """Scaled (A, B, C, D) and state names of one circuit.
 
     Inputs [e_l, e_r, edot_l, edot_r]; outputs [F_l, F_r, p_port0, p_port1].
     """
     side_index = {"left": 0, "right": 1}
-    net = circuit_network(circuit, hyd, branches, segments)
+    net = circuit_network(circuit, hyd, branches, segments, orders)
     areas = port_areas(circuit, hyd)
     a, b, c, nd, nb = _network_matrices(net, areas)
     caps_dyn = np.array(net.caps)[np.array(net.caps) > 0]
@@ -355,30 +483,165 @@ def _flow_state(circuit: Circuit, i: int) -> str:
 
 
 def branch_inertances(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
-                      segments: int = DEFAULT_SEGMENTS) -> dict:
+                      segments: int = DEFAULT_SEGMENTS, orders: Mapping | None = None) -> dict:
     """{flow-state label: L [kg/m^4]} of :func:`his_block`'s branch-flow states.
 
     The fluid kinetic energy of a flow state x is L (x * FLOW_UNIT)^2 / 2.
     Only the networks are laid out (no state-space matrices are built).
+    ``orders`` as in :func:`his_block`.
     """
     return {_flow_state(c, i): lk for c in hyd.circuits
-            for i, (_, _, lk, _) in enumerate(circuit_network(c, hyd, branches, segments).banks)}
+            for i, (_, _, lk, _) in enumerate(
+                circuit_network(c, hyd, branches, segments, orders).banks)}
+
+
+def state_count(hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
+                segments: int = DEFAULT_SEGMENTS, orders: Mapping | None = None) -> int:
+    """Number of states of :func:`his_block` at this order, without building it.
+
+    Per circuit: one pressure per node with capacitance and one flow per
+    R-L branch, less the volume invariant.
+
+    Examples
+    --------
+    >>> import hisride
+    >>> state_count(hisride.typical().hydraulics)   # + 8 mechanical = 34
+    26
+    """
+    total = 0
+    for c in hyd.circuits:
+        net = circuit_network(c, hyd, branches, segments, orders)
+        total += sum(1 for x in net.caps if x > 0) + len(net.banks) - 1
+    return total
+
+
+def pipe_chain(pipe: Pipe, fluid: Fluid, s, branches: int = DEFAULT_BRANCHES,
+               segments: int = DEFAULT_SEGMENTS):
+    """Transfer matrix (a, b, c, d) of the rational pipe, as laid out by :class:`Network`.
+
+    ``segments`` Pi-sections, each a shunt of half the section's
+    capacitance, the section's R-L bank in series (admittance
+    sum_k 1 / (ell (s L_k + R_k))), and the other half; the conventions of
+    :mod:`hisride.hydraulics.elements` (inlet pressure and flow from the
+    outlet's).
+
+    Parameters
+    ----------
+    pipe : Pipe
+    fluid : Fluid
+    s : array_like of complex
+        Laplace variable [rad/s], non-zero (the bank of a lossless pipe is
+        a short circuit at s = 0).
+    branches, segments : int
+    """
+    s = np.asarray(s, dtype=complex)
+    segments = _check_int("segments", segments, 1)
+    inert, res = pipe_branches(pipe, fluid, branches)
+    ell = pipe.length / segments
+    y_half = s * (pipe.area * ell / fluid.bulk_modulus / 2)
+    y_series = np.sum(1.0 / (s[..., None] * (inert * ell) + res * ell), axis=-1)
+    z = 1.0 / y_series
+    one = np.ones_like(s)
+    # [[1, 0], [y, 1]] @ [[1, z], [0, 1]] @ [[1, 0], [y, 1]]
+    section = (one + z * y_half, z, y_half * (2 + z * y_half), one + z * y_half)
+    total = section
+    for _ in range(segments - 1):
+        total = multiply(total, section)
+    return total
+
+
+def _chain(elements, fluid: Fluid, s, branches, segments, path, orders, cache):
+    """Rational transfer matrix of a chain of elements (as elements.chain, pipes rational)."""
+    a, b, c, d = (np.full(s.shape, v, dtype=complex) for v in (1.0, 0.0, 0.0, 1.0))
+    for i, e in enumerate(elements):
+        here = f"{path}.elements[{i}]"
+        if isinstance(e, Valve):
+            a, b, c, d = a, a * e.resistance + b, c, c * e.resistance + d
+        elif isinstance(e, Pipe):
+            order = _order_of(here, branches, segments, orders)
+            key = (e, order)
+            if key not in cache:
+                cache[key] = pipe_chain(e, fluid, s, *order)
+            a, b, c, d = multiply((a, b, c, d), cache[key])
+        elif isinstance(e, Branch):
+            ta, tb, tc, td = _chain(e.elements, fluid, s, branches, segments, here, orders, cache)
+            sc = s * e.accumulator.capacitance
+            y = (tc + td * sc) / (ta + tb * sc)
+            a, b, c, d = a + b * y, b, c + d * y, d
+        else:  # pragma: no cover - Circuit validates its elements
+            raise TypeError(e)
+    return a, b, c, d
+
+
+def volume_stiffness(circuit: Circuit, hyd: Hydraulics, s, branches: int = DEFAULT_BRANCHES,
+                     segments: int = DEFAULT_SEGMENTS, orders: Mapping | None = None,
+                     cache: dict | None = None) -> np.ndarray:
+    """s Z(s) of the rational circuit [Pa/m^3]: :func:`hisride.hydraulics.network.volume_stiffness`
+    with every pipe replaced by its rational model.
+
+    This is the frequency response of :func:`circuit_block` (the volume rates
+    drawn a_i e_dot_i to the port pressures, times s), evaluated element by
+    element without a state space.  At s = 0 the exact static limit
+    1 1^T / C_total (the Pi-sections keep every pipe's volume).
+
+    Parameters
+    ----------
+    circuit : Circuit
+        One of ``hyd.circuits``.
+    hyd : Hydraulics
+    s : array_like of complex, shape (n,)
+        Laplace variable [rad/s].
+    branches, segments : int
+    orders : mapping, optional
+        Per-pipe orders, as in :func:`his_block`.
+    cache : dict, optional
+        Pipe matrices by (pipe, order), valid for one ``s``; reused across
+        calls that change only some pipes' orders.
+
+    Returns
+    -------
+    ndarray of complex, shape (n, 2, 2)
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    orders = check_orders(hyd, orders)
+    segments = _check_int("segments", segments, 1)
+    cache = {} if cache is None else cache
+    zero = s == 0
+    s_safe = np.where(zero, 1.0, s)
+    path = _circuit_path(_circuit_index(circuit, hyd))
+    a, b, c, d = _chain(circuit.elements, hyd.fluid, s_safe, branches, segments, path, orders,
+                        cache)
+    cch = chamber_capacitance(circuit, hyd)
+    y0, y1 = s_safe * cch[0], s_safe * cch[1]
+    c, d = c + y0 * a, d + y0 * b
+    a, c = a + b * y1, c + d * y1
+    out = np.empty(s.shape + (2, 2), dtype=complex)
+    scale = s_safe / c
+    out[:, 0, 0] = scale * a
+    out[:, 0, 1] = out[:, 1, 0] = scale
+    out[:, 1, 1] = scale * d
+    if np.any(zero):
+        out[zero] = 1.0 / total_capacitance(circuit, hyd)
+    return out
 
 
 _HIS_INPUTS = ["e_l", "e_r", "edot_l", "edot_r"]
 
 
 def circuit_block(circuit: Circuit, hyd: Hydraulics, branches: int = DEFAULT_BRANCHES,
-                  segments: int = DEFAULT_SEGMENTS) -> control.StateSpace:
+                  segments: int = DEFAULT_SEGMENTS,
+                  orders: Mapping | None = None) -> control.StateSpace:
     """One circuit as a passive LTI block with named signals.
 
     Inputs ``e_l, e_r, edot_l, edot_r`` (the strut extensions [m] and rates
     [m/s]); outputs ``<name>_F_l, <name>_F_r`` (this circuit's share of the
     strut forces [N]) and the pressures of its two chambers
     ``p_<side>_<chamber>`` [Pa].  The forces of all circuits add up to the
-    strut forces; :func:`his_block` does that sum.
+    strut forces; :func:`his_block` does that sum.  ``orders`` as in
+    :func:`his_block`.
     """
-    a, b, c, d, states = _circuit_parts(circuit, hyd, branches, segments)
+    a, b, c, d, states = _circuit_parts(circuit, hyd, branches, segments,
+                                        check_orders(hyd, orders))
     outputs = [f"{circuit.name}_F_l", f"{circuit.name}_F_r"] + \
         [f"p_{p.side}_{p.chamber}" for p in circuit.ports]
     return control.ss(a, b, c, d, inputs=_HIS_INPUTS, outputs=outputs, states=states,
