@@ -12,7 +12,7 @@ from hisride.hydraulics.network import port_areas, volume_stiffness
 from hisride.hydraulics.rational import his_block, pipe_branches
 from hisride.mechanics import MECH_OUTPUTS, mechanical_block
 from hisride.modes import lti_modes
-from hisride.statespace import ROAD_INPUTS, freqresp, lti_frf
+from hisride.statespace import ROAD_INPUTS, assemble, freqresp, lti_frf
 from variants import asymmetric, long_thin
 
 
@@ -37,7 +37,8 @@ def test_naive_lumped_poiseuille_model_misses(variants, name, at_least):
     circuits = tuple(dataclasses.replace(c, elements=tuple(
         dataclasses.replace(e, friction="linear") if isinstance(e, hisride.Pipe) else e
         for e in c.elements)) for c in h.circuits)
-    naive = hisride.lti(dataclasses.replace(v, hydraulics=dataclasses.replace(h, circuits=circuits)))
+    naive = assemble(dataclasses.replace(v, hydraulics=dataclasses.replace(h, circuits=circuits)),
+                     3, 1)
     acc = accuracy(v, (0.0, 20.0), sys=naive)
     assert acc.max_mag >= at_least
 
@@ -86,14 +87,14 @@ def test_lti_poles_match_exact_roots(variants, name):
     assert len(ss.extra) > 0
 
 
-def test_long_thin_body_modes_match(variants):
-    """On 2.5 m x 10 mm lines the fluid columns stiffen the wheels: the hop
-    modes move above 150 Hz, outside the band the model is fitted for; the
-    body modes must still match."""
+def test_long_thin_modes_match(variants, fleet):
+    """On 2.5 m x 10 mm lines the fluid columns ride on the wheels as added
+    mass: both hop modes drop to about 5 Hz (canonical: 8.6 Hz); the LTI
+    model follows all four modes."""
     v = variants["long_thin"]
     exact, ss = hisride.exact_modes(v), lti_modes(v)
-    assert exact.hop_bounce.f_hz > 100
-    for label in ("bounce", "roll"):
+    assert exact.hop_bounce.f_hz < 0.6 * fleet.modes.hop_bounce.f_hz
+    for label in ("bounce", "roll", "hop_bounce", "hop_roll"):
         assert abs(ss[label].f_hz - exact[label].f_hz) <= 0.005 * exact[label].f_hz
         assert abs(ss[label].zeta - exact[label].zeta) <= 0.02 * exact[label].zeta
 
@@ -312,9 +313,10 @@ def test_lumped_network_converges_to_the_transfer_matrix_model(car):
     assert acc.max_mag < 1e-4 and acc.max_phase_deg < 0.01
 
 
-def test_lti_modes_refuses_a_system_of_another_order(car):
-    sys4 = hisride.lti(car, branches=4)
-    assert lti_modes(car, sys4, branches=4).roll.f_hz == pytest.approx(
-        hisride.exact_modes(car).roll.f_hz, rel=0.005)
-    with pytest.raises(hisride.ParameterError, match="branches=3"):
-        lti_modes(car, sys4)
+def test_lti_modes_of_a_system_of_another_order(car):
+    """lti_modes reads the modes from the system it is given, whatever its order."""
+    exact = hisride.exact_modes(car)
+    for sys in (hisride.lti(car, branches=4), assemble(car, 3, 2)):
+        modes = lti_modes(car, sys)
+        for label in ("bounce", "roll"):
+            assert modes[label].f_hz == pytest.approx(exact[label].f_hz, rel=0.005)
