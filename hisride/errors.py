@@ -8,6 +8,20 @@ not know hisride.
 
 from __future__ import annotations
 
+import reprlib
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 80
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 6
+
+
+def _short(value) -> str:
+    """repr of ``value``, cut to about 80 characters (an error is one line)."""
+    try:
+        return _REPR.repr(value)
+    except Exception:   # repr itself may fail (an int of > 4300 digits)
+        return f"<{type(value).__name__}>"
+
 __all__ = ["HisrideError", "ParameterError", "ConvergenceError", "ModelError"]
 
 
@@ -32,7 +46,7 @@ class ParameterError(HisrideError, ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r}: {allowed}")
+        super().__init__(f"{field} = {_short(value)}: {allowed}")
 
     def within(self, prefix: str) -> "ParameterError":
         """The same error with ``prefix`` prepended to the field path."""

@@ -53,3 +53,20 @@ def test_speeds_are_checked_as_a_sequence():
     assert check_speeds([10, 12.5]) == (10.0, 12.5)
     with pytest.raises(hisride.ParameterError, match="at least one"):
         check_speeds([])
+
+
+def test_an_absurd_but_valid_car_fails_with_a_hisride_error(car):
+    """10 m bores are inside the plausibility bounds; the mode search must end in
+    hisride's own error (or a result), never numpy's LinAlgError or a warning."""
+    h = car.hydraulics
+    big = dataclasses.replace(h.cylinder_left, bore=10.0)
+    v = dataclasses.replace(car, hydraulics=dataclasses.replace(h, cylinder_left=big,
+                                                                cylinder_right=big))
+    with pytest.raises(hisride.ConvergenceError, match="linear algebra"):
+        hisride.fleet(v)
+
+
+def test_long_values_are_cut_in_error_messages(car):
+    with pytest.raises(hisride.ParameterError) as err:
+        hisride.rms_table({"his": car}, hisride.Road(), list(range(1000)) + [1e300])
+    assert len(str(err.value)) < 300

@@ -65,7 +65,10 @@ class Equivalent:
 
 
 def _conventional(v: Vehicle, k: float, c: float, mode: str) -> Vehicle:
-    return v.conventional(k, c, name=f"equivalent_{mode}")
+    try:
+        return v.conventional(k, c, name=f"equivalent_{mode}")
+    except ParameterError as err:   # a fit that leaves the plausible springs/dampers
+        raise ConvergenceError(f"the equivalent {mode} car needs {err}") from None
 
 
 def _eigen(car: Vehicle) -> np.ndarray:
@@ -317,6 +320,6 @@ def fleet(v: Vehicle, method: str = "exact", systems: dict | None = None) -> Fle
             if method == "ss":
                 eq = replace(eq, modes=lti_modes(eq.vehicle, systems.get(name)))
             found[name] = eq
-        except (ConvergenceError, ModelError) as err:
+        except (ConvergenceError, ModelError, np.linalg.LinAlgError) as err:
             errors[name] = str(err)
     return Fleet(v, modes, found.get("equivalent_bounce"), found.get("equivalent_roll"), errors)

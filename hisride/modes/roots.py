@@ -297,6 +297,17 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
         two searches converge to the same root.
     """
     _check_vehicle(v)
+    try:
+        # Wandering iterates may overflow the pipe chains: every root returned
+        # passes the |det D| check, so the floating-point flags are not needed.
+        with np.errstate(all="ignore"):
+            return _exact_modes(v, starts)
+    except np.linalg.LinAlgError as err:
+        raise ConvergenceError(f"the mode search of {v.name!r} failed in linear algebra "
+                               f"({err})") from None
+
+
+def _exact_modes(v: Vehicle, starts) -> Modes:
     if v.hydraulics is None:
         return conventional_modes(v)
     if starts is not None:
