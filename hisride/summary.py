@@ -1,13 +1,20 @@
-"""Derived quantities of a vehicle: what the numbers in a vehicle file add up to."""
+"""Derived quantities of a vehicle (what the numbers in a vehicle file add up
+to), its parameters by their file paths, and checks the command line and the
+report apply to every result before it is written."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from .hydraulics.network import his_stiffness, total_capacitance
 from .params import FIELD_UNITS, Branch, Port, Vehicle
 
-__all__ = ["derived", "derived_unit", "parameter_rows", "DERIVED_UNITS"]
+__all__ = ["derived", "derived_unit", "parameter_rows", "DERIVED_UNITS", "EQUIVALENTS",
+           "missing_equivalents", "with_missing", "non_finite"]
+
+#: The equivalent cars of a :class:`hisride.Fleet`, in study order.
+EQUIVALENTS = ("equivalent_bounce", "equivalent_roll")
 
 
 def derived(v: Vehicle) -> dict:
@@ -64,7 +71,20 @@ def derived_unit(key: str) -> str:
 
 
 def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
-    """(dotted name, value, SI unit) of every parameter of ``v``, in file order."""
+    """(dotted path, value, SI unit) of every parameter of ``v``, in file order.
+
+    The paths are those of the vehicle file and of :class:`ParameterError`
+    messages: ``hydraulics.cylinders.left.bore``,
+    ``hydraulics.circuits[0].elements[1].type`` (the element's kind, as in the
+    file), ``hydraulics.circuits[0].elements[1].length``.
+
+    Examples
+    --------
+    >>> import hisride
+    >>> rows = dict((k, val) for k, val, _ in parameter_rows(hisride.typical()))
+    >>> rows["hydraulics.cylinders.left.bore"], rows["hydraulics.circuits[0].elements[1].type"]
+    ('0.05', 'pipe')
+    """
     rows = [("name", v.name, "")]
 
     def walk(prefix, obj):
@@ -79,8 +99,10 @@ def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
                     rows.append((f"{prefix}ports", " <-> ".join(map(str, val)), ""))
                     continue
                 for i, item in enumerate(val):
-                    kind = f" ({type(item).__name__.lower()})" if f.name == "elements" else ""
-                    walk(f"{prefix}{f.name}[{i}]{kind}.", item)
+                    item_prefix = f"{prefix}{f.name}[{i}]."
+                    if f.name == "elements":
+                        rows.append((f"{item_prefix}type", type(item).__name__.lower(), ""))
+                    walk(item_prefix, item)
             elif isinstance(val, float):
                 rows.append((f"{prefix}{f.name}", f"{val:.6g}", FIELD_UNITS.get(f.name, "")))
             else:
@@ -88,6 +110,77 @@ def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
 
     for part in ("body", "left", "right"):
         walk(f"{part}.", getattr(v, part))
-    if v.hydraulics is not None:
-        walk("hydraulics.", v.hydraulics)
+    h = v.hydraulics
+    if h is not None:
+        # The file's layout, not the dataclass's: [hydraulics.cylinders.left]
+        walk("hydraulics.fluid.", h.fluid)
+        walk("hydraulics.cylinders.left.", h.cylinder_left)
+        walk("hydraulics.cylinders.right.", h.cylinder_right)
+        for i, c in enumerate(h.circuits):
+            walk(f"hydraulics.circuits[{i}].", c)
     return rows
+
+
+def missing_equivalents(fl) -> dict:
+    """{name: one-line reason} of the equivalent cars a fleet lacks.
+
+    Parameters
+    ----------
+    fl : hisride.Fleet
+        A fleet whose ``equivalent_bounce`` / ``equivalent_roll`` may be
+        None (an equivalent that cannot exist); the reasons are its
+        ``errors``.
+    """
+    errors = getattr(fl, "errors", None) or {}
+    return {n: errors.get(n, "it could not be built") for n in EQUIVALENTS
+            if getattr(fl, n) is None}
+
+
+def with_missing(per_vehicle: dict, missing: dict) -> dict:
+    """A JSON dict keyed by vehicle with each missing equivalent added as ``null``
+    and its reason as ``"<name>_error"`` (the form of every ``--json`` output).
+
+    >>> with_missing({"his": 1.0}, {"equivalent_roll": "k_e < 0"})
+    {'his': 1.0, 'equivalent_roll': None, 'equivalent_roll_error': 'k_e < 0'}
+    """
+    out = dict(per_vehicle)
+    for name, why in missing.items():
+        out[name] = None
+        out[f"{name}_error"] = why
+    return out
+
+
+def non_finite(obj, path: str = "") -> str | None:
+    """The dotted key path of the first NaN or infinity in a JSON-like tree, or None.
+
+    Dicts are walked by key, lists and tuples by index (``a.b[2].c``);
+    ``None``, strings and booleans are not numbers and pass.
+
+    Examples
+    --------
+    >>> non_finite({"his": {"10": {"x": 1.0, "y": float("nan")}}})
+    'his.10.y'
+    >>> non_finite({"f": [1.0, float("inf")]}), non_finite({"band": [0, None]})
+    ('f[1]', None)
+    """
+    stack = [(path, obj)]
+    while stack:
+        where, item = stack.pop()
+        if isinstance(item, dict):
+            stack.extend(reversed([(f"{where}.{k}" if where else str(k), val)
+                                   for k, val in item.items()]))
+        elif isinstance(item, (list, tuple)):
+            stack.extend(reversed([(f"{where}[{i}]", val) for i, val in enumerate(item)]))
+        elif isinstance(item, complex):
+            if not (math.isfinite(item.real) and math.isfinite(item.imag)):
+                return where
+        elif isinstance(item, (float, int)) and not isinstance(item, bool):
+            if not math.isfinite(item):
+                return where
+        elif hasattr(item, "dtype") and getattr(item, "dtype").kind in "fc":   # numpy
+            import numpy as np
+            if not np.all(np.isfinite(item)):
+                flat = np.ravel(item)
+                bad = int(np.argmin(np.isfinite(flat)))
+                return f"{where}[{bad}]" if np.ndim(item) else where
+    return None
