@@ -214,9 +214,12 @@ def _solve(v: Vehicle, s, mech, kron, branches, segments, orders, cache):
     for circuit, kr in zip(hyd.circuits, kron):
         kv = volume_stiffness(circuit, hyd, s, branches, segments, orders, cache)
         d += kv.reshape(s.size, 4) @ kr
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.linalg.solve(d.reshape(s.size, 4, 4), road_forcing(v, s))
-    return t, outputs_from_frf(v, s, t)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        try:
+            t = np.linalg.solve(d.reshape(s.size, 4, 4), road_forcing(v, s))
+        except np.linalg.LinAlgError:   # singular on the grid: no usable candidate
+            t = np.full((s.size, 4, 2), np.nan, dtype=complex)
+        return t, outputs_from_frf(v, s, t)
 
 
 class _Grid:
@@ -478,7 +481,9 @@ def _search(v: Vehicle, band: tuple, max_branches: int, max_segments: int) -> Lt
             "instead (hisride.frf / output_frf with method=\"exact\", rms_table with "
             "method=\"quadrature\", hisride.exact_modes)")
     pipes = tuple(PipeOrder(path, *order[pipe]) for path, pipe in paths)
-    return LtiOrder(branches=max(p.branches for p in pipes), segments=max(p.segments for p in pipes),
-                    pipes=pipes, max_mag=acc.max_mag, max_phase_deg=acc.max_phase_deg,
+    return LtiOrder(branches=max((p.branches for p in pipes), default=DEFAULT_BRANCHES),
+                    segments=max((p.segments for p in pipes), default=DEFAULT_SEGMENTS),
+                    pipes=pipes,
+                    max_mag=acc.max_mag, max_phase_deg=acc.max_phase_deg,
                     worst=f"{out}/{inp}", n_states=acc.n_states, band_hz=band,
                     evaluations=ref.evaluations)

@@ -223,6 +223,17 @@ def test_order_object_reports_what_was_built(cars):
     assert lti_order(v.conventional(20e3, 1500.0)) is None   # exact: no order
 
 
+def test_circuits_without_pipes_are_exact(car):
+    """Valves, accumulators and chambers are lumped elements already: with no
+    pipe the rational model is the exact one (to round-off)."""
+    v = dataclasses.replace(car, name="no-pipes", hydraulics=car.hydraulics.map_elements(
+        lambda e: hisride.Valve(1e7) if isinstance(e, hisride.Pipe) else e))
+    o = lti_order(v)
+    assert o.pipes == () and o.max_mag < 1e-8 and o.max_phase_deg < 1e-6
+    # per circuit: two chambers and the accumulator, less the volume invariant
+    assert _quiet_lti(v).nstates == o.n_states == 8 + 2 * 2
+
+
 def test_frequency_domain_evaluation_is_the_state_space_response(cars, sample):
     """The selector evaluates candidates without a state space; that must be
     the built model's response (per-pipe orders, a pipe inside a branch, s = 0)."""

@@ -248,7 +248,8 @@ def check_orders(hyd: Hydraulics, orders: Mapping | None) -> dict:
     if orders is None:
         return {}
     if not isinstance(orders, Mapping):
-        raise ParameterError("orders", orders, "must be a mapping {pipe path: (branches, segments)}")
+        raise ParameterError("orders", orders,
+                             "must be a mapping {pipe path: (branches, segments)}")
     known = {p for p, _ in pipe_paths(hyd)}
     out = {}
     for path, order in orders.items():
