@@ -1,38 +1,79 @@
 """The ``hisride`` command line: a thin layer over the library.
 
 Every command takes ``--vehicle FILE.toml`` (default: the embedded canonical
-car) and most take ``--json``.  Bad input prints one line to stderr and exits
-with status 2.
+car) and most take ``--json``.  The contract of :func:`main`:
+
+* bad input, an unusable model or a non-finite result: one line on stderr
+  (``hisride: error: ...``, naming the flag, the value and what is allowed),
+  nothing on stdout, exit status 2;
+* warnings (python, numpy, python-control, hisride): one line each,
+  ``hisride: warning: ...``; an equivalent car that cannot exist is such a
+  warning, and the command reports the cars that do exist;
+* Ctrl-C: ``hisride: interrupted``, status 130; SIGTERM: ``hisride:
+  terminated``, status 143 (``report`` removes its temporary directory);
+* an unexpected exception: ``hisride: internal error: ...``, status 2.
+
+Every number is checked finite before it is printed (stdout is buffered and
+written only when the command has succeeded).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
+import math
+import os
+import signal
 import sys
+import warnings
 
 import numpy as np
 
 from . import __version__
-from .errors import HisrideError, ParameterError
-from .hydraulics.rational import DEFAULT_BRANCHES
+from .errors import HisrideError, ModelError, ParameterError
 from .io import load_vehicle, typical
 from .mechanics import DOFS
 from .modes import fleet
+from .summary import EQUIVALENTS, missing_equivalents, non_finite, with_missing
 from .vehicle import INPUTS, check_band, check_freqs_hz, frf
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "FREQ_RANGE", "BAND_RANGE", "MAX_BRANCHES"]
+
+#: Frequencies ``--freqs`` accepts besides 0 [Hz]: beyond them the exact
+#: model's determinants leave floating-point range (1e-300 or 1e12 Hz).
+FREQ_RANGE = (1e-6, 1e6)
+#: Band edges ``--band`` accepts besides 0 (and an infinite upper edge for
+#: ``rms --method h2``) [Hz]: ride lies well inside; a band of 1e-100 Hz or
+#: 1e300 Hz has no meaning and no quadrature.
+BAND_RANGE = (1e-3, 1e3)
+#: Largest explicit ``check --branches`` (radial-mode branches per pipe).
+MAX_BRANCHES = 16
+#: Exit statuses.
+EXIT_ERROR, EXIT_INTERRUPTED, EXIT_TERMINATED = 2, 130, 143
+
+_IGNORED_WARNINGS = (DeprecationWarning, PendingDeprecationWarning, FutureWarning,
+                     ImportWarning, ResourceWarning)
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error and exit status 2."""
 
     def error(self, message):  # noqa: D401 - argparse API
-        raise _UsageError(f"{self.prog}: {message}")
+        raise _UsageError(f"{self.prog}: error: {message}")
 
 
 class _UsageError(Exception):
     pass
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks run."""
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
 
 
 def _floats(text: str, name: str) -> list[float]:
@@ -42,41 +83,83 @@ def _floats(text: str, name: str) -> list[float]:
         raise ParameterError(name, text, "must be comma-separated numbers, e.g. 0.5,1,2") from None
 
 
+def _freqs(text: str, name: str = "--freqs"):
+    freqs = check_freqs_hz(_floats(text, name), name)
+    lo, hi = FREQ_RANGE
+    for f in freqs:
+        if f != 0 and not lo <= f <= hi:
+            raise ParameterError(name, float(f), f"each frequency must be 0 or "
+                                 f"{lo:g} <= f <= {hi:g} [Hz]")
+    return freqs
+
+
 def _vehicle(args):
-    return load_vehicle(args.vehicle) if args.vehicle else typical()
+    # An explicit --vehicle, even "", goes to load_vehicle (which refuses "",
+    # directories, FIFOs and devices); only an absent flag means the canonical car.
+    return typical() if args.vehicle is None else load_vehicle(args.vehicle)
+
+
+def _check_finite(obj, what: str = "result") -> None:
+    """The CLI's last line of defence: no NaN or infinity is ever printed."""
+    path = non_finite(obj)
+    if path is not None:
+        raise ModelError(f"non-finite {what} in {path}")
 
 
 def _dump(obj) -> None:
+    _check_finite(obj)
     print(json.dumps(obj, indent=2, allow_nan=False))  # strict JSON: no NaN or Infinity
 
 
+def _warn(text: str) -> None:
+    warnings.warn(_CliWarning(text), stacklevel=2)
+
+
+class _CliWarning(UserWarning):
+    """A warning of the command line itself (e.g. a car left out)."""
+
+
+def _warn_missing(fl) -> None:
+    for name, why in missing_equivalents(fl).items():
+        _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+
+
 def modal_table(fl) -> str:
-    """The modal table of the three vehicles as text."""
+    """The modal table of the vehicles of a fleet as text (missing cars named)."""
     lines = [f"{'vehicle':<18} {'mode':<11} {'f_n [Hz]':>9} {'zeta [-]':>9}"]
-    rows = [("his", fl.modes)] + [(n, getattr(fl, n).modes)
-                                  for n in ("equivalent_bounce", "equivalent_roll")]
-    for name, modes in rows:
+    for name, modes in fl.all_modes.items():
         for m in modes:
             lines.append(f"{name:<18} {m.label:<11} {m.f_hz:9.4f} {m.zeta:9.4f}")
-    for n in ("equivalent_bounce", "equivalent_roll"):
+    for n in EQUIVALENTS:
         eq = getattr(fl, n)
-        lines.append(f"{n}: k_e = {eq.k:.1f} N/m, c_e = {eq.c:.1f} N s/m per side "
-                     f"(eigenvalue residual {eq.residual:.1e})")
+        if eq is not None:
+            lines.append(f"{n}: k_e = {eq.k:.1f} N/m, c_e = {eq.c:.1f} N s/m per side "
+                         f"(eigenvalue residual {eq.residual:.1e})")
+    for n, why in missing_equivalents(fl).items():
+        lines.append(f"{n}: none ({why})")
     return "\n".join(lines)
 
 
+def _fleet(args, **kw):
+    fl = fleet(_vehicle(args), **kw)
+    _warn_missing(fl)
+    return fl
+
+
 def _cmd_modes(args) -> int:
-    fl = fleet(_vehicle(args), method=args.method)
+    fl = _fleet(args, method=args.method)
+    data = fl.as_dict()
+    _check_finite(data, "mode")
     if args.json:
-        _dump(fl.as_dict())
+        _dump(data)
     else:
         print(modal_table(fl))
     return 0
 
 
 def _cmd_frf(args) -> int:
-    freqs = check_freqs_hz(_floats(args.freqs, "--freqs"), "--freqs")
-    fl = fleet(_vehicle(args))
+    freqs = _freqs(args.freqs)
+    fl = _fleet(args)
     vehicles = {}
     for name, veh in fl.vehicles.items():
         t = frf(veh, freqs, method=args.method)
@@ -84,15 +167,17 @@ def _cmd_frf(args) -> int:
                                       "phase_deg": np.degrees(np.angle(t[:, i, j])).tolist()}
                                 for i, dof in enumerate(DOFS)}
                           for j, inp in enumerate(INPUTS)}
+    data = {"freqs_hz": freqs.tolist(), "vehicles": vehicles}
+    _check_finite(data, f"FRF (--freqs {args.freqs})")
     if args.json:
-        _dump({"freqs_hz": freqs.tolist(), "vehicles": vehicles})
+        _dump(dict(data, vehicles=with_missing(vehicles, missing_equivalents(fl))))
         return 0
-    for name, data in vehicles.items():
+    for name, per in vehicles.items():
         for inp in INPUTS:
             print(f"{name}, {inp} road input: |T| (phase deg)")
             print(f"{'f [Hz]':>8} " + " ".join(f"{d:>20}" for d in DOFS))
             for k, f in enumerate(freqs):
-                cells = [f"{data[inp][d]['abs'][k]:10.4g} ({data[inp][d]['phase_deg'][k]:6.1f})"
+                cells = [f"{per[inp][d]['abs'][k]:10.4g} ({per[inp][d]['phase_deg'][k]:6.1f})"
                          for d in DOFS]
                 print(f"{f:8.3f} " + " ".join(f"{c:>20}" for c in cells))
             print()
@@ -100,11 +185,27 @@ def _cmd_frf(args) -> int:
 
 
 def _band(text: str, name: str = "--band") -> tuple[float, float]:
+    lo, hi = BAND_RANGE
+    allowed = (f"must be 'low,high' with 0 <= low < high <= {hi:g} [Hz], each edge 0 or "
+               f">= {lo:g}, e.g. 0,20 (high may be inf for rms --method h2)")
     vals = _floats(text, name)
-    if len(vals) != 2 or not np.isfinite(vals[0]):
-        raise ParameterError(name, text, "must be 'low,high' with 0 <= low < high [Hz], e.g. 0,20 "
-                                         "(high may be inf for --method h2)")
+    if len(vals) != 2 or not all(v == 0 or lo <= v <= hi or v == math.inf for v in vals) \
+            or vals[0] == math.inf or not vals[0] < vals[1]:
+        raise ParameterError(name, text, allowed)
     return check_band(vals, name)
+
+
+def _branches(text: str) -> int:
+    """argparse type of ``--branches``: an integer 0..MAX_BRANCHES."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or not 0 <= n <= MAX_BRANCHES:
+        raise argparse.ArgumentTypeError(
+            f"--branches = {text!r}: must be an integer 0 <= N <= {MAX_BRANCHES} "
+            "(radial-mode branches per pipe; omit it to let hisride choose the order)")
+    return n
 
 
 def _cmd_check(args) -> int:
@@ -112,30 +213,47 @@ def _cmd_check(args) -> int:
     from .modes import lti_modes
     from .statespace import lti
     band = _band(args.band)
-    fl = fleet(_vehicle(args))
-    per, wide, n_states = {}, {}, {}
+    if not math.isfinite(band[1]):
+        raise ParameterError("--band", args.band, "must be finite for check (the FRFs are "
+                             "compared on a grid over the band)")
+    fl = _fleet(args)
+    order = {} if args.branches is None else {"branches": args.branches}
+    per, wide, n_states, systems = {}, {}, {}, {}
+    with warnings.catch_warnings(record=True) as missed:
+        warnings.simplefilter("always")
+        for name, veh in fl.vehicles.items():
+            systems[name] = lti(veh, band_hz=band, **order)
+    for w in missed:   # pass them on to main(), which prints them
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     for name, veh in fl.vehicles.items():
-        sys = lti(veh, branches=args.branches)
-        n_states[name] = sys.nstates
-        per[name] = accuracy(veh, band, sys=sys)
-        wide[name] = accuracy(veh, (band[0], max(50.0, band[1])), sys=sys)
+        sys_ = systems[name]
+        n_states[name] = sys_.nstates
+        per[name] = accuracy(veh, band, sys=sys_)
+        wide[name] = accuracy(veh, (band[0], max(50.0, band[1])), sys=sys_)
     mag = max(a.max_mag for a in per.values())
     phase = max(a.max_phase_deg for a in per.values())
-    ok = mag <= MAG_BOUND and phase <= PHASE_BOUND_DEG
+    # An explicit order that misses the bound is announced by lti() as a
+    # hisride warning: then the status is 1 whatever the band here says.
+    missed_bound = any(_is_hisride(w) for w in missed)
+    ok = mag <= MAG_BOUND and phase <= PHASE_BOUND_DEG and not missed_bound
+    missing = missing_equivalents(fl)
     result = {
         "band_hz": list(band),
         "max_rel_err_mag": mag,
         "max_err_phase_deg": phase,
-        "n_states": n_states,
-        "modes_ss_vs_exact": mode_errors(lti_modes(fl.his, branches=args.branches), fl.modes),
+        "n_states": with_missing(n_states, missing),
+        "modes_ss_vs_exact": mode_errors(lti_modes(fl.his, systems["his"],
+                                                   branches=args.branches), fl.modes),
         "bounds": {"mag": MAG_BOUND, "phase_deg": PHASE_BOUND_DEG},
         "within_bounds": ok,
-        "vehicles": {n: {"max_rel_err_mag": a.max_mag, "max_err_phase_deg": a.max_phase_deg}
-                     for n, a in per.items()},
+        "vehicles": with_missing({n: {"max_rel_err_mag": a.max_mag,
+                                      "max_err_phase_deg": a.max_phase_deg}
+                                  for n, a in per.items()}, missing),
         "up_to_50hz": {"band_hz": list(next(iter(wide.values())).band_hz),
                        "max_rel_err_mag": max(a.max_mag for a in wide.values()),
                        "max_err_phase_deg": max(a.max_phase_deg for a in wide.values())},
     }
+    _check_finite(result, "accuracy")
     if args.json:
         _dump(result)
     else:
@@ -153,30 +271,68 @@ def _cmd_check(args) -> int:
     return 0 if ok else 1
 
 
+_ROAD_FLAGS = {"c": "--road-c", "w": "--road-w", "sided": "--sided"}
+
+
 def _road(args):
     from .road import Road
-    if args.iso_class:
+    given = [flag for key, flag in _ROAD_FLAGS.items()
+             if getattr(args, f"road_{key}" if key != "sided" else "sided") is not None]
+    if args.iso_class is not None:
+        if given:
+            raise ParameterError("--iso-class", args.iso_class,
+                                 f"cannot be combined with {', '.join(given)} (an ISO 8608 "
+                                 "class fixes c, w = 1 and a one-sided PSD); give one or the "
+                                 "other")
         return Road.iso8608(args.iso_class)
-    return Road(c=args.road_c, w=args.road_w, sided=args.sided)
+    kw = {"c": args.road_c, "w": args.road_w, "sided": args.sided}
+    kw = {k: v for k, v in kw.items() if v is not None}
+    try:
+        return Road(**kw)
+    except ParameterError as err:   # "Road.c = ..." -> "--road-c = ..."
+        key = err.field.rsplit(".", 1)[-1]
+        raise ParameterError(_ROAD_FLAGS.get(key, err.field), err.value, err.allowed) from None
 
 
-def _speeds(values) -> list[float]:
-    from .road import check_speed
-    return [check_speed(v, "--speed") for text in values or ["10", "30"]
-            for v in _floats(text, "--speed")]
+def _speeds(values, flag: str = "--speed", default=("10", "30")) -> list[float]:
+    from .road import check_speed   # the plausible range, road.SPEED_RANGE
+    out = [check_speed(v, flag) for text in values or default for v in _floats(text, flag)]
+    if not out:
+        raise ParameterError(flag, ",".join(values), "must give at least one speed [m/s]")
+    return out
+
+
+def _rms_error(args, road, speed, path) -> str:
+    """A one-line error for a non-finite RMS, naming the inputs that drove it."""
+    where = f"vehicles.{path.split('.')[0]}.{speed:g}.{path.split('.', 1)[1]}"
+    return (f"non-finite RMS in {where} at --speed {speed:g} with road c = {road.c:g}, "
+            f"w = {road.w:g}, --band {args.band}: these inputs are out of the range the model "
+            "can represent")
 
 
 def _cmd_rms(args) -> int:
     from .ride import rms_table
     band = _band(args.band)
+    if args.method != "h2" and not math.isfinite(band[1]):
+        raise ParameterError("--band", args.band, "must be finite for --method quadrature "
+                             "(an infinite upper edge needs --method h2)")
     speeds = _speeds(args.speed)
+    if len(set(speeds)) != len(speeds):
+        raise ParameterError("--speed", ",".join(f"{s:g}" for s in speeds),
+                             "must be distinct speeds [m/s]")
     road = _road(args)
-    fl = fleet(_vehicle(args))
+    fl = _fleet(args)
     table = rms_table(fl.vehicles, road, speeds, band, method=args.method,
                       resonances=fl.resonances())
     data = table.as_dict()
+    for s in speeds:
+        per = {n: v[f"{s:g}"] for n, v in data["vehicles"].items()}
+        bad = non_finite(per)
+        if bad is not None:
+            raise ModelError(_rms_error(args, road, s, bad))
+    _check_finite(data, "RMS")
     if args.json:
-        _dump(data)
+        _dump(dict(data, vehicles=with_missing(data["vehicles"], missing_equivalents(fl))))
         return 0
     print(f"RMS over {band[0]:g}-{band[1]:g} Hz by {args.method}; road c = {road.c:g}, "
           f"w = {road.w:g}, {road.sided}-sided")
@@ -190,10 +346,12 @@ def _cmd_rms(args) -> int:
 
 def _cmd_weighting(args) -> int:
     from .iso2631 import weighting_abs
-    freqs = check_freqs_hz(_floats(args.freqs, "--freqs"), "--freqs")
+    freqs = _freqs(args.freqs)
     mags = weighting_abs(args.name, freqs)
+    data = {"freqs_hz": freqs.tolist(), "abs": mags.tolist()}
+    _check_finite(data, f"weighting (--freqs {args.freqs})")
     if args.json:
-        _dump({"freqs_hz": freqs.tolist(), "abs": mags.tolist()})
+        _dump(data)
     else:
         print(f"{'f [Hz]':>10} {'|' + args.name + '|':>10}")
         for f, m in zip(freqs, mags):
@@ -203,15 +361,23 @@ def _cmd_weighting(args) -> int:
 
 def _cmd_report(args) -> int:
     from .report import build_report
-    speeds = _speeds([args.speeds])
+    speeds = _speeds([args.speeds], "--speeds")
+    if len(set(speeds)) != len(speeds):
+        raise ParameterError("--speeds", args.speeds, "must be distinct speeds [m/s]")
     band = _band(args.band)
-    if args.vehicle:
-        from pathlib import Path
-        vehicle = load_vehicle(args.vehicle)
-        text = Path(args.vehicle).read_text(encoding="utf-8")
+    if not math.isfinite(band[1]):
+        raise ParameterError("--band", args.band, "must be finite for the report")
+    if not args.out:
+        raise ParameterError("--out", args.out, "must name a directory, e.g. hisride-report")
+    if args.vehicle is not None:   # read once: the text stored is the car analysed
+        from .io import read_vehicle_text, vehicle_from_toml
+        text = read_vehicle_text(args.vehicle)
+        vehicle = vehicle_from_toml(text, args.vehicle)
     else:
         vehicle, text = typical(), None
     rep = build_report(vehicle, args.out, speeds, band, quiet=args.quiet, vehicle_text=text)
+    for line in rep.results.get("warnings", []):
+        _warn(line)
     if not args.quiet:
         print(f"hisride report: wrote {len(rep.files)} files to {rep.out}/ in {rep.seconds:.1f} s",
               file=sys.stderr)
@@ -224,18 +390,22 @@ def _cmd_report(args) -> int:
 def _cmd_vehicle(args) -> int:
     from .io import save_vehicle
     from .summary import derived, derived_unit, parameter_rows
-    if args.write:
+    if args.write is not None:
+        if not args.write:
+            raise ParameterError("--write", args.write, "must be a file name, e.g. my_car.toml")
         path = save_vehicle(typical(), args.write)
         print(f"wrote the canonical vehicle to {path}")
         return 0
     v = load_vehicle(args.show)
     rows = parameter_rows(v)
+    d = derived(v)
+    _check_finite(d, "derived quantity")
     width = max(len(k) for k, _, _ in rows)
     print(f"{args.show}: valid")
     for k, val, unit in rows:
         print(f"  {k:<{width}}  {val} {unit}".rstrip())
     print("derived quantities:")
-    for k, val in derived(v).items():
+    for k, val in d.items():
         print(f"  {k:<{width}}  {val:.6g} {derived_unit(k)}".rstrip())
     return 0
 
@@ -253,6 +423,8 @@ def build_parser() -> argparse.ArgumentParser:
         if json_flag:
             sp.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
+    from .road import SPEED_RANGE
+    speed_help = f"{SPEED_RANGE[0]:g} <= V <= {SPEED_RANGE[1]:g}"
     sp = sub.add_parser("modes", help="modes of the HIS car and its two equivalent cars")
     common(sp)
     sp.add_argument("--method", choices=["exact", "ss"], default="exact",
@@ -262,8 +434,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("check", help="accuracy of the LTI models against the exact model")
     common(sp)
     sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
-    sp.add_argument("--branches", type=int, default=DEFAULT_BRANCHES, metavar="N",
-                    help=f"radial-mode branches per pipe (default {DEFAULT_BRANCHES})")
+    sp.add_argument("--branches", type=_branches, default=None, metavar="N",
+                    help=f"an explicit order: radial-mode branches per pipe, 0..{MAX_BRANCHES} "
+                         "(default: the order hisride chooses to meet the bound)")
     sp.set_defaults(func=_cmd_check)
 
     sp = sub.add_parser("frf", help="displacement FRFs at chosen frequencies")
@@ -276,16 +449,20 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("rms", help="RMS ride indices under a random road")
     common(sp)
     sp.add_argument("--speed", action="append", metavar="V",
-                    help="speed [m/s]; repeat or comma-separate (default 10 and 30)")
+                    help=f"speed [m/s], {speed_help}; repeat or comma-separate "
+                         "(default 10 and 30)")
     sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
     sp.add_argument("--method", choices=["quadrature", "h2"], default="quadrature",
                     help="quadrature of the exact PSDs (default) or H2 norms of the LTI model")
-    sp.add_argument("--road-c", type=float, default=50e-8, metavar="C",
+    # default=None: the road flags given explicitly are known (--iso-class refuses them)
+    sp.add_argument("--road-c", type=float, default=None, metavar="C",
                     help="roughness coefficient of S = c kappa^-2w (default 50e-8)")
-    sp.add_argument("--road-w", type=float, default=1.25, metavar="W", help="waviness (default 1.25)")
-    sp.add_argument("--sided", choices=["one", "two"], default="one",
+    sp.add_argument("--road-w", type=float, default=None, metavar="W",
+                    help="waviness (default 1.25)")
+    sp.add_argument("--sided", choices=["one", "two"], default=None,
                     help="read c as a one-sided (default) or two-sided PSD")
-    sp.add_argument("--iso-class", choices=list("ABCDEFGH"), help="ISO 8608 road class instead")
+    sp.add_argument("--iso-class", choices=list("ABCDEFGH"),
+                    help="ISO 8608 road class instead of --road-c/--road-w/--sided")
     sp.set_defaults(func=_cmd_rms)
 
     sp = sub.add_parser("weighting", help="ISO 2631-1 frequency weighting magnitudes")
@@ -296,10 +473,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("report", help="the whole study as a report directory")
     common(sp, json_flag=False)
-    sp.add_argument("--speeds", default="10,30", metavar="V1,V2,..", help="speeds [m/s]")
+    sp.add_argument("--speeds", default="10,30", metavar="V1,V2,..",
+                    help=f"speeds [m/s], {speed_help} (default 10,30)")
     sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
     sp.add_argument("--out", default="hisride-report", metavar="DIR",
-                    help="output directory (default hisride-report)")
+                    help="output directory (default hisride-report): new, empty or a previous "
+                         "hisride report, which is replaced atomically")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp.set_defaults(func=_cmd_report)
 
@@ -311,24 +490,126 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# --- warnings and signals ----------------------------------------------------------
+
+_NUMERIC = ("overflow", "invalid value", "divide by zero", "underflow")
+
+
+def _origin(w) -> str:
+    """Which package a recorded warning came from: 'hisride', 'control', 'numpy', ..."""
+    mod = getattr(w.category, "__module__", "") or ""
+    if mod.split(".")[0] == "hisride":
+        return "hisride"
+    path = os.path.normpath(w.filename or "")
+    for pkg, name in (("hisride", "hisride"), ("control", "python-control"), ("scipy", "scipy"),
+                      ("numpy", "numpy"), ("matplotlib", "matplotlib")):
+        if f"{os.sep}{pkg}{os.sep}" in path:
+            return name
+    return ""
+
+
+def _is_hisride(w) -> bool:
+    return _origin(w) == "hisride" and not issubclass(w.category, _CliWarning)
+
+
+def _is_numeric(w) -> bool:
+    return issubclass(w.category, RuntimeWarning) and any(k in str(w.message) for k in _NUMERIC)
+
+
+def _warning_line(w) -> str:
+    msg = _one_line(w.message)
+    origin = _origin(w)
+    if issubclass(w.category, _CliWarning) or origin == "hisride":
+        return msg
+    where = f" ({os.path.basename(w.filename)}:{w.lineno})" if w.filename else ""
+    return f"{origin + ': ' if origin else ''}{msg}{where}"
+
+
+def _warning_lines(caught) -> list[str]:
+    lines = []
+    for w in caught:
+        if issubclass(w.category, _IGNORED_WARNINGS):
+            continue
+        line = _warning_line(w)
+        if line not in lines:
+            lines.append(line)
+    return lines
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """While the command runs, SIGTERM raises :class:`_Terminated` (so that the
+    report's cleanup runs); the previous handler is restored afterwards."""
+    def handler(signum, frame):
+        raise _Terminated()
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except (ValueError, OSError, AttributeError):   # not the main thread / no SIGTERM
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _error_line(err, caught) -> str:
+    if isinstance(err, _UsageError):
+        return _one_line(err)
+    if isinstance(err, OSError) and not isinstance(err, HisrideError):
+        text = f"{err.strerror or err}: {err.filename or ''}".rstrip(": ")
+        return f"hisride: error: {_one_line(text)}"
+    line = f"hisride: error: {_one_line(err)}"
+    if isinstance(err, ArithmeticError):
+        numeric = [w for w in caught if _is_numeric(w)]
+        if numeric:   # the numeric warning that preceded the broken result
+            line += f" ({_warning_line(numeric[0])})"
+    return line
+
+
 def main(argv=None) -> int:
     """Entry point of the ``hisride`` console script; returns the exit status."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:      # Ctrl-C, anywhere in a command: never swallowed
+        print("hisride: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except _Terminated:            # SIGTERM, after the command's own cleanup ran
+        print("hisride: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+
+
+def _main(argv) -> int:
     import matplotlib
     matplotlib.use("Agg")  # the CLI only writes files; never open a window
-    parser = build_parser()
+    out = io.StringIO()
+    error = None
+    with warnings.catch_warnings(record=True) as caught, _sigterm_raises():
+        warnings.simplefilter("always")
+        try:
+            args = build_parser().parse_args(argv)
+            with contextlib.redirect_stdout(out):
+                code = args.func(args)
+        except SystemExit as exc:   # argparse --help / --version (printed already)
+            return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        except (_UsageError, HisrideError, ValueError, ArithmeticError, OSError) as err:
+            error = _error_line(err, caught)
+        except Exception as err:  # noqa: BLE001 - the last resort: one line, never a traceback
+            error = (f"hisride: internal error: {type(err).__name__}: {_one_line(err)} "
+                     "(please report)")
+    if error is not None:
+        print(error, file=sys.stderr)
+        return EXIT_ERROR
+    for line in _warning_lines(caught):
+        print(f"hisride: warning: {line}", file=sys.stderr)
     try:
-        args = parser.parse_args(argv)
-        return args.func(args)
-    except _UsageError as err:
-        print(str(err), file=sys.stderr)
-        return 2
-    except (HisrideError, ValueError) as err:
-        print(f"hisride: error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
-        print(f"hisride: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "),
-              file=sys.stderr)
-        return 2
+        sys.stdout.write(out.getvalue())
+        sys.stdout.flush()
+    except BrokenPipeError:   # e.g. `hisride frf ... | head -1`: the reader has gone
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover
