@@ -27,7 +27,7 @@ How the order is chosen
 3. Once within the bound, orders are lowered again, one step per group, as
    long as the bound holds (the greedy path can overshoot in one pipe while
    another does the work): a pipe that matters little may end below the
-   default.
+   default, and no single step down of any group keeps the bound.
 4. When every group has reached :data:`AUTO_MAX_BRANCHES` branches and
    :data:`AUTO_MAX_SEGMENTS` sections without meeting the bound,
    :class:`hisride.ModelError` names the car and the worst FRF entry of the
@@ -408,6 +408,9 @@ def _prune(ref: _Reference, groups: dict, order: dict, acc: Accuracy, per_path):
     Each round screens every one-step decrement (one branch or one section
     less in one pipe group) on the coarse grid and accepts, in order of
     states saved, the first that stays within the bound on the whole grid.
+    The coarse grid only ranks and drops hopeless steps (excess > 1.5): its
+    sampled peaks set the phase mask lower, so it can read a step that is
+    within the bound as up to ~20 % outside.
     """
     while True:
         steps = []
@@ -423,7 +426,7 @@ def _prune(ref: _Reference, groups: dict, order: dict, acc: Accuracy, per_path):
             trial = dict(order)
             trial[pipe] = new
             screened = ref.screen(0, 1, per_path(trial))
-            if _excess(screened) <= 1.0:
+            if _excess(screened) <= 1.5:
                 ranked.append((-saved, _excess(screened), trial))
         for _, _, trial in sorted(ranked, key=lambda r: r[:2]):
             full = ref.accuracy(0, 1, per_path(trial), count=False)

@@ -119,6 +119,29 @@ def test_per_pipe_order_is_cheaper_than_its_uniform_cover(sample):
         assert o.n_states < assemble(v, o.branches, o.segments).nstates
 
 
+def test_escalated_orders_are_locally_minimal(sample):
+    """Past the default, no pipe can lose a branch or a section and keep the
+    bound (the pruning pass); one pipe may end below the default order."""
+    below_default = False
+    for v in sample:
+        o = lti_order(v)
+        if o.evaluations == 1:
+            continue                                 # the default met the bound
+        f, t_ex, h_ex, floor_t, floor_h = exact_reference(v, (0.0, 20.0), order_mod.N_FREQ)
+        for path, (b, s) in o.orders.items():
+            below_default |= b < 3
+            for step in ((b - 1, s), (b, s - 1)):
+                if step[0] < 0 or step[1] < 1:
+                    continue
+                t, h = rational_frf(v, f, 3, 1, {**o.orders, path: step})
+                mag = max(entry_errors(t, t_ex, floor_t)[0].max(),
+                          entry_errors(h, h_ex, floor_h)[0].max())
+                phase = max(entry_errors(t, t_ex, floor_t)[1].max(),
+                            entry_errors(h, h_ex, floor_h)[1].max())
+                assert mag > MAG_BOUND or phase > PHASE_BOUND_DEG, (v.name, path, step)
+    assert below_default
+
+
 def test_modes_of_a_per_pipe_model_match_the_exact_roots(sample):
     v = next(v for v in sample if not lti_order(v).uniform)
     exact, ss = hisride.exact_modes(v), hisride.lti_modes(v, _quiet_lti(v))
@@ -142,11 +165,20 @@ def test_campaign_165_plausible_cars():
 
 
 def test_bound_is_pinned_by_models_either_side(car):
-    """1 branch (5.4 %, 3.1 deg) is out, 3 branches (0.72 %, 0.64 deg) in: a
-    bound of 5 % or 0.5 % would flip one of them."""
-    low, default = check_order(car, 1, 1), check_order(car, 3, 1)
+    """Accepted: the canonical default (0.72 %, 0.64 deg).  Rejected by one
+    bound only: plausible car 16 (1.24 %, 0.69 deg) and car 49 (0.35 %,
+    1.03 deg).  So the magnitude bound sits in 0.72-1.24 % and the phase bound
+    in 0.64-1.03 deg; 1 branch (5.4 %, 3.1 deg) is reported out of bound."""
+    population = plausible_cars(50, 2026)
+    default = check_order(car, 3, 1)
+    mag_only, phase_only = check_order(population[16], 3, 1), check_order(population[49], 3, 1)
+    assert 0.005 < default.max_mag < 0.01 and 0.5 < default.max_phase_deg < 1.0
+    assert default.within()
+    assert 0.01 < mag_only.max_mag < 0.015 and mag_only.max_phase_deg < default.max_phase_deg + 0.1
+    assert 1.0 < phase_only.max_phase_deg < 1.1 and phase_only.max_mag < default.max_mag
+    assert not mag_only.within() and not phase_only.within()
+    low = check_order(car, 1, 1)
     assert 0.05 < low.max_mag < 0.06 and not low.within()
-    assert 0.005 < default.max_mag < MAG_BOUND and default.within()
     assert accuracy(car, branches=1).max_mag == pytest.approx(low.max_mag, rel=1e-6)
     with pytest.warns(AccuracyWarning, match=r"branches=1, segments=1 .* 5\.\d\d%"):
         hisride.lti(car, branches=1)
