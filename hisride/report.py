@@ -1,28 +1,41 @@
 """``hisride report``: the whole study of one vehicle as files.
 
 Writes, into the output directory (atomically: everything goes into a
-temporary sibling directory that replaces the target only when complete):
+temporary sibling directory that replaces the target only when complete;
+the target must be new, empty or a previous report, see the notes at
+:data:`MARKER`):
 
 * ``index.md`` and ``index.html`` (self-contained, figures embedded);
 * figures: ``figure2_frf.png``, ``psd_<V>ms.png`` per speed (the paper's
   Figures 3 and 4), ``bode_exact_vs_lti.png``, ``pole_map.png``,
   ``rms_bars.png``;
 * ``results.json`` (all of it as data, with the hisride version and the
-  vehicle file's text) and ``rms.csv``.
+  vehicle file's text) and ``rms.csv``;
+* ``.hisride-report``: the marker naming the files above.
+
+An equivalent car that cannot exist is stated in the findings and left out
+of every table and figure; in ``results.json`` it is ``null`` with a sibling
+``"<name>_error"`` and a line in ``"warnings"``.
 """
 
 from __future__ import annotations
 
 import base64
+import contextlib
 import csv
+import ctypes
+import errno
 import html
 import io
 import json
 import os
-import shutil
+import re
+import socket
+import stat
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,7 +43,7 @@ import numpy as np
 
 from . import __version__
 from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, accuracy, mode_errors
-from .errors import ParameterError
+from .errors import ModelError, ParameterError
 from .io import vehicle_to_toml
 from .modes import fleet
 from .params import Vehicle
@@ -39,10 +52,11 @@ from .plots import (plot_bode_overlay, plot_displacement_frf, plot_pole_map, plo
 from .ride import RMS_KEYS, response_psd, rms_table
 from .road import Road, check_speed
 from .statespace import lti
-from .summary import derived, derived_unit, parameter_rows
+from .summary import (derived, derived_unit, missing_equivalents, non_finite, parameter_rows,
+                      with_missing)
 from .vehicle import check_band, frf, named_frf
 
-__all__ = ["build_report", "Report", "UNITS", "reading"]
+__all__ = ["build_report", "Report", "UNITS", "reading", "report_files", "MARKER"]
 
 #: SI unit of each RMS signal.
 UNITS = {"bounce_acc_wk": "m/s^2", "roll_acc_we": "rad/s^2", "tyre_force_left": "N",
@@ -159,13 +173,14 @@ def _pct(a: float, b: float) -> float:
 
 
 def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car",
-            sides=("left",)) -> list[str]:
+            sides=("left",), missing: dict | None = None) -> list[str]:
     """Plain-language findings computed from the RMS table (no fixed text).
 
     Parameters
     ----------
     rms : dict
-        {vehicle: {speed: {signal: RMS}}} (quadrature).
+        {vehicle: {speed: {signal: RMS}}} (quadrature); the equivalent cars
+        that exist.
     speeds : sequence of float
     derived_q : dict
         :func:`hisride.summary.derived` of the HIS car.
@@ -174,6 +189,9 @@ def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car",
     sides : sequence of {"left", "right"}
         Sides whose tyre force and deflection are read (both for an
         asymmetric car).
+    missing : dict, optional
+        {equivalent name: reason} of the equivalent cars that cannot exist;
+        each is stated, and the comparisons use only the cars in ``rms``.
     """
     lines = []
     names = {k: v for k, v in _INDEX_NAMES.items() if not k.endswith("_left")}
@@ -185,56 +203,289 @@ def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car",
             f"The HIS adds {derived_q['his_roll_stiffness']:.0f} N m/rad of static roll stiffness "
             f"({derived_q.get('roll_stiffness_ratio_his_to_springs', float('nan')):.2f} times "
             f"that of the springs) but only {derived_q['his_bounce_stiffness']:.0f} N/m in bounce.")
+    for name, why in (missing or {}).items():
+        lines.append(f"No {_NAMES.get(name, name)} car exists for this {subject}: {why}. It is "
+                     "left out of the comparisons, the tables and the figures.")
     for key, label in names.items():
         for s in speeds:
             vals = {n: rms[n][s][key] for n in rms}
+            head = f"{label[0].upper() + label[1:]} at {s:g} m/s"
+            others = [n for n in vals if n != "his"]
+            if "his" not in vals or not others:
+                only = ", ".join(f"{_NAMES.get(n, n)} {vals[n]:.4g} {UNITS[key]}" for n in vals)
+                lines.append(f"{head}: {only}; no other car to compare with.")
+                continue
             best = min(vals, key=vals.get)
             worst = max(vals, key=vals.get)
-            his = vals.get("his")
-            others = [n for n in vals if n != "his"]
-            rel = ", ".join(f"{_pct(his, vals[n]):+.1f} % vs {_NAMES.get(n, n)}" for n in others)
-            lines.append(f"{label[0].upper() + label[1:]} at {s:g} m/s: best {_NAMES.get(best, best)}, "
-                         f"worst {_NAMES.get(worst, worst)}; the {subject} is {rel}.")
-    if {"his", "equivalent_roll", "equivalent_bounce"} <= set(rms):
+            rel = ", ".join(f"{_pct(vals['his'], vals[n]):+.1f} % vs {_NAMES.get(n, n)}"
+                            for n in others)
+            lines.append(f"{head}: best {_NAMES.get(best, best)}, worst {_NAMES.get(worst, worst)}; "
+                         f"the {subject} is {rel}.")
+    if "his" in rms:
         s0 = speeds[0]
-        d_ride = _pct(rms["his"][s0]["bounce_acc_wk"], rms["equivalent_roll"][s0]["bounce_acc_wk"])
-        d_tyre = _pct(rms["his"][s0]["tyre_force_left"], rms["equivalent_roll"][s0]["tyre_force_left"])
-        d_soft = _pct(rms["his"][s0]["bounce_acc_wk"], rms["equivalent_bounce"][s0]["bounce_acc_wk"])
-        verdict = ("buys its roll stiffness with a smaller ride penalty than a stiffer conventional "
-                   "suspension" if d_ride < 0 else
-                   "does not ride better than a conventional car of the same roll mode")
-        lines.append(
-            f"Against the conventional car with the same roll mode (equivalent roll), the {subject} "
-            f"changes weighted bounce acceleration by {d_ride:+.1f} % and tyre force by "
-            f"{d_tyre:+.1f} % at {s0:g} m/s; against the soft car with the same bounce mode its "
-            f"weighted bounce acceleration differs by {d_soft:+.1f} %. On these numbers the "
-            f"{subject} {verdict}.")
+        his = rms["his"][s0]
+        parts, verdict = [], None
+        if "equivalent_roll" in rms:
+            stiff = rms["equivalent_roll"][s0]
+            d_ride = _pct(his["bounce_acc_wk"], stiff["bounce_acc_wk"])
+            d_tyre = _pct(his["tyre_force_left"], stiff["tyre_force_left"])
+            parts.append(f"against the conventional car with the same roll mode (equivalent "
+                         f"roll), the {subject} changes weighted bounce acceleration by "
+                         f"{d_ride:+.1f} % and tyre force by {d_tyre:+.1f} % at {s0:g} m/s")
+            verdict = ("buys its roll stiffness with a smaller ride penalty than a stiffer "
+                       "conventional suspension" if d_ride < 0 else
+                       "does not ride better than a conventional car of the same roll mode")
+        if "equivalent_bounce" in rms:
+            d_soft = _pct(his["bounce_acc_wk"], rms["equivalent_bounce"][s0]["bounce_acc_wk"])
+            parts.append(f"against the soft car with the same bounce mode its weighted bounce "
+                         f"acceleration differs by {d_soft:+.1f} %"
+                         + ("" if verdict else f" at {s0:g} m/s"))
+        if parts:
+            text = "; ".join(parts) + "."
+            text = text[0].upper() + text[1:]
+            if verdict:
+                text += f" On these numbers the {subject} {verdict}."
+            lines.append(text)
     return lines
 
 
-def _prepare_out(out: Path) -> Path:
-    out = Path(out)
-    parent = out.resolve().parent
-    if out.exists() and not out.is_dir():
-        raise ParameterError("--out", str(out), "exists and is not a directory")
+# --- the output directory ------------------------------------------------------------
+#
+# A report directory carries MARKER, a small JSON file naming every file the
+# report holds.  hisride writes only into a new or empty directory or over a
+# previous report whose files are all named by its marker, and it deletes
+# only files a marker names: a directory of the user's is never touched.
+#
+# Publishing: the report is built in a hidden sibling ``.DIR-xxxxxxxx`` (same
+# file system, so renames are atomic) and swapped with DIR by
+# renameat2(RENAME_EXCHANGE) (Linux >= 3.15, glibc >= 2.28): at every instant
+# DIR is a complete report, the previous one or the new one.  A symlink DIR
+# -> .DIR-xxxxxxxx swapped by os.replace would be atomic as well, but it
+# changes what DIR is (rm -r, archivers, Windows and a previous version of
+# hisride see a link, not the report), so DIR stays a real directory.  Where
+# the exchange is unavailable (other systems, some network file systems) the
+# fallback is two renames, DIR -> .DIR-old-xxxxxxxx then .DIR-xxxxxxxx ->
+# DIR, with a window of one rename in which DIR is absent; the previous report
+# is put back if the second rename fails.  Temporary directories of killed
+# runs carry the marker (with the pid that made them) and are removed by the
+# next run in the same parent directory.
+
+#: Name of the marker file in every report directory.
+MARKER = ".hisride-report"
+_MARKER_KIND = "hisride report"
+_MARKER_MAX_BYTES = 65536
+#: Temporary directories older than this [s] are leftovers even when their
+#: pid cannot be checked (another host on a shared file system).
+_STALE_SECONDS = 24 * 3600
+
+
+def report_files(speeds) -> tuple:
+    """The names of the files :func:`build_report` writes for ``speeds`` (besides
+    :data:`MARKER`)."""
+    return tuple(sorted({"index.md", "index.html", "results.json", "rms.csv",
+                         "figure2_frf.png", "bode_exact_vs_lti.png", "pole_map.png",
+                         "rms_bars.png"} | {f"psd_{s:g}ms.png" for s in speeds}))
+
+
+def _write_marker(d: Path, files) -> None:
+    payload = {"kind": _MARKER_KIND, "hisride_version": __version__, "pid": os.getpid(),
+               "host": socket.gethostname(), "created": time.time(), "files": sorted(files)}
+    (d / MARKER).write_text(json.dumps(payload, indent=1) + "\n", encoding="utf-8")
+
+
+def _read_marker(d: Path) -> dict | None:
+    """The marker of directory ``d``, or None when it has none (or not ours)."""
+    p = d / MARKER
+    try:
+        st = p.lstat()
+        if not stat.S_ISREG(st.st_mode) or st.st_size > _MARKER_MAX_BYTES:
+            return None
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("kind") != _MARKER_KIND:
+        return None
+    files = data.get("files")
+    if not isinstance(files, list) or not all(isinstance(f, str) and f and "/" not in f
+                                              and f not in (".", "..") for f in files):
+        return None
+    return data
+
+
+def _foreign(d: Path, marker: dict | None) -> list:
+    """Entries of ``d`` that hisride did not write (by ``marker``)."""
+    ours = set(marker["files"]) | {MARKER} if marker else set()
+    out = []
+    for entry in sorted(os.listdir(d)):
+        if entry not in ours or not stat.S_ISREG((d / entry).lstat().st_mode):
+            out.append(entry)
+    return out
+
+
+def _check_replaceable(out: Path, shown: str) -> None:
+    """Refuse an existing ``out`` that is neither empty nor a previous report."""
+    try:
+        entries = os.listdir(out)
+    except OSError as err:
+        raise ParameterError("--out", shown, f"cannot be read ({err.strerror})") from None
+    if not entries:
+        return
+    marker = _read_marker(out)
+    if marker is None:
+        raise ParameterError("--out", shown, f"is a non-empty directory that is not a hisride "
+                             f"report (it has no {MARKER}); give a new or empty directory or "
+                             "a previous report, which is replaced")
+    foreign = _foreign(out, marker)
+    if foreign:
+        more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+        raise ParameterError("--out", shown, f"holds {foreign[0]!r}{more}, which is not part "
+                             "of the previous hisride report there; move it away or give "
+                             "another directory")
+
+
+def _remove_report(d: Path, marker: dict | None) -> bool:
+    """Delete the files ``marker`` names in ``d``, the marker, then ``d`` if it is
+    empty; True when ``d`` is gone.  Nothing else is ever deleted."""
+    names = list(marker["files"]) if marker else []
+    for name in names + [MARKER]:
+        p = d / name
+        with contextlib.suppress(FileNotFoundError):
+            if stat.S_ISREG(p.lstat().st_mode):
+                p.unlink()
+    try:
+        d.rmdir()
+    except OSError:
+        return False
+    return True
+
+
+def _pid_alive(pid) -> bool:
+    if not isinstance(pid, int) or pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:        # exists, owned by someone else
+        return True
+    return True
+
+
+def _leftovers(parent: Path, name: str) -> list:
+    """Temporary directories of earlier runs for ``name`` that are abandoned."""
+    pattern = re.compile(rf"\.{re.escape(name)}-(old-)?[a-z0-9_]{{8}}")
+    out = []
+    for entry in parent.iterdir():
+        if not pattern.fullmatch(entry.name) or entry.is_symlink() or not entry.is_dir():
+            continue
+        marker = _read_marker(entry)
+        try:
+            age = time.time() - entry.stat().st_mtime
+        except OSError:
+            continue
+        if marker is None:
+            if age > 60 and not any(entry.iterdir()):   # killed before writing its marker
+                out.append((entry, None))
+            continue
+        here = marker.get("host") == socket.gethostname()
+        if (here and not _pid_alive(marker.get("pid"))) or age > _STALE_SECONDS:
+            out.append((entry, marker))
+    return out
+
+
+def _clean_leftovers(parent: Path, name: str) -> None:
+    for entry, marker in _leftovers(parent, name):
+        _remove_report(entry, marker)
+
+
+def _prepare_out(out, files) -> tuple:
+    """Check ``out``, clean leftovers, and make the marked temporary directory.
+
+    Returns (absolute out, temporary directory)."""
+    shown = os.fspath(out)
+    if not shown:
+        raise ParameterError("--out", shown, "must name a directory, e.g. hisride-report")
+    target = Path(os.path.realpath(shown))   # a symlinked DIR: its target is replaced
+    parent = target.parent
+    if target == parent:
+        raise ParameterError("--out", shown, "must name a directory other than the root")
+    if target.exists() and not target.is_dir():
+        raise ParameterError("--out", shown, "exists and is not a directory")
     if not parent.is_dir():
-        raise ParameterError("--out", str(out), f"parent directory {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError("--out", str(out), f"parent directory {parent} is not writable")
-    return Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=parent))
+        raise ParameterError("--out", shown, f"parent directory {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ParameterError("--out", shown, f"parent directory {parent} is not writable")
+    if target.is_dir():
+        _check_replaceable(target, shown)
+    _clean_leftovers(parent, target.name)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=parent))
+    try:
+        _write_marker(tmp, files)
+    except BaseException:
+        tmp.rmdir()
+        raise
+    return target, tmp
 
 
-def _publish(tmp: Path, out: Path) -> None:
+_AT_FDCWD = -100
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap the directory entries ``a`` and ``b`` (Linux renameat2
+    with RENAME_EXCHANGE); False where the system or file system cannot."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):      # glibc < 2.28, other libcs
+        return False
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                          ctypes.c_uint]
+    renameat2.restype = ctypes.c_int
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP, errno.ENOTSUP):
+        return False                        # the file system cannot exchange
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def _publish(tmp: Path, out: Path, shown: str) -> None:
+    """Make the complete report ``tmp`` the directory ``out`` (see the notes above)."""
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o777 & ~umask)  # mkdtemp made it private
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}-old-", dir=out.resolve().parent))
-        os.replace(out, old / out.name)
+    if not out.is_dir():
+        os.rename(tmp, out)
+        return
+    _check_replaceable(out, shown)   # again: nothing foreign arrived meanwhile
+    previous = _read_marker(out)
+    if _exchange(tmp, out):
+        old = tmp                    # the previous report (or empty directory) is now here
+    elif previous is None:           # an empty directory: one atomic rename replaces it
         os.replace(tmp, out)
-        shutil.rmtree(old, ignore_errors=True)
+        return
     else:
-        os.replace(tmp, out)
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}-old-", dir=out.parent))
+        os.replace(out, old)         # onto the empty directory just made
+        try:
+            os.replace(tmp, out)
+        except BaseException:
+            os.replace(old, out)     # put the previous report back
+            raise
+    if not _remove_report(old, previous):
+        warnings.warn(f"the previous report in {shown} held files hisride did not write "
+                      f"(added while the report ran); they are kept in {old}", stacklevel=2)
+
+
+def _discard(tmp: Path, files) -> None:
+    """Remove a temporary directory after a failure or an interrupt (only the
+    files its marker or the plan names)."""
+    if tmp.is_dir():
+        marker = _read_marker(tmp) or {"files": list(files)}
+        _remove_report(tmp, marker)
 
 
 def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=(0.0, 20.0),
@@ -245,9 +496,12 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     Parameters
     ----------
     v : Vehicle
-        The HIS car (its two equivalent conventional cars are derived).
+        The HIS car (its equivalent conventional cars are derived; one that
+        cannot exist is stated and left out).
     out : path-like
-        Output directory; replaced as a whole when the report is complete.
+        Output directory: new, empty, or a previous hisride report (recognised
+        by its :data:`MARKER`), which is replaced atomically when the new
+        report is complete.  Anything else is refused.
     speeds : sequence of float
         Vehicle speeds [m/s].
     band_hz : (float, float)
@@ -263,6 +517,15 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     Returns
     -------
     Report
+
+    Raises
+    ------
+    ParameterError
+        Bad speeds or band, or an ``out`` that is not a directory hisride
+        may write (a non-empty directory that is not a previous report, or a
+        report holding files hisride did not write).
+    ModelError
+        A result is not finite, or no LTI model meets the accuracy bound.
     """
     t0 = time.perf_counter()
     road = road or Road()
@@ -272,18 +535,19 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     band = check_band(band_hz)
     if not np.isfinite(band[1]):
         raise ParameterError("band_hz", band_hz, "must be finite for the report")
-    out = Path(out)
-    tmp = _prepare_out(out)
+    planned = report_files(speeds)
+    shown = Path(out)
+    target, tmp = _prepare_out(out, planned)
     try:
         progress = _Progress(7, quiet)
         fl = fleet(v)
+        missing = missing_equivalents(fl)
         vehicles = fl.vehicles
         d = derived(v)
         progress("exact modes and equivalent cars")
 
-        systems = {n: lti(veh) for n, veh in vehicles.items()}
+        systems = {n: lti(veh, band_hz=band) for n, veh in vehicles.items()}
         ss_fl = fleet(v, method="ss", systems=systems)
-        ss_modes = ss_fl.modes
         acc = {n: accuracy(veh, band, sys=systems[n]) for n, veh in vehicles.items()}
         progress("LTI models, poles and accuracy against the exact model")
 
@@ -319,7 +583,9 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
 
         filters = _filter_summary(road, v.body.track_width)
         lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car",
-                        ("left",) if v.is_symmetric else ("left", "right"))
+                        ("left",) if v.is_symmetric else ("left", "right"), missing)
+        warn = [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
+                for n, why in missing.items()]
         results = {
             "hisride_version": __version__,
             "vehicle": v.name,
@@ -331,29 +597,39 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
             "modes": {"exact": fl.as_dict(), "ss": ss_fl.as_dict()},
             "accuracy": {
                 "bounds": {"mag": MAG_BOUND, "phase_deg": PHASE_BOUND_DEG},
-                "vehicles": {n: {"n_states": a.n_states, "max_rel_err_mag": a.max_mag,
-                                 "max_err_phase_deg": a.max_phase_deg} for n, a in acc.items()},
-                "modes_ss_vs_exact": mode_errors(ss_modes, fl.modes),
+                "vehicles": with_missing(
+                    {n: {"n_states": a.n_states, "max_rel_err_mag": a.max_mag,
+                         "max_err_phase_deg": a.max_phase_deg} for n, a in acc.items()},
+                    missing),
+                "modes_ss_vs_exact": mode_errors(ss_fl.modes, fl.modes),
             },
-            "rms": {"quadrature": quad.as_dict(), "h2": h2.as_dict()},
+            "rms": {m: dict(t.as_dict(), vehicles=with_missing(t.as_dict()["vehicles"], missing))
+                    for m, t in (("quadrature", quad), ("h2", h2))},
             "road_filters": filters,
             "reading": lines,
+            "warnings": warn,
             "figures": [p.name for p, _ in figures],
         }
+        bad = non_finite(results)
+        if bad is not None:
+            raise ModelError(f"non-finite result in {bad} (results.json); nothing was written")
         _write_tables(tmp, quad, h2, speeds)
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
         doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
-                        filters)
+                        filters, missing)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {v.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json, rms.csv")
-        files = tuple(sorted(p.name for p in tmp.iterdir()))
-        _publish(tmp, out)
+        files = tuple(sorted(p.name for p in tmp.iterdir() if p.name != MARKER))
+        _write_marker(tmp, files)   # exactly what is there
+        _publish(tmp, target, os.fspath(shown))
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        # Any failure, Ctrl-C or SIGTERM (raised by the CLI's handler): remove
+        # the temporary directory, then let the exception go on.
+        _discard(tmp, planned)
         raise
-    return Report(out, files, results, time.perf_counter() - t0)
+    return Report(shown, files, results, time.perf_counter() - t0)
 
 
 def _filter_summary(road: Road, track_width: float) -> dict:
@@ -380,11 +656,18 @@ def _write_tables(tmp: Path, quad, h2, speeds) -> None:
 
 
 def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
-              fs) -> _Doc:
+              fs, missing) -> _Doc:
     doc = _Doc()
+    present = [n for n in fl.vehicles if n != "his"]
+    if present:
+        compared = ("its two equivalent conventional cars" if not missing else
+                    "its equivalent conventional car (" + ", ".join(_NAMES[n] for n in present)
+                    + "; " + ", ".join(f"no {_NAMES[n]} car exists" for n in missing) + ")")
+    else:
+        compared = "no equivalent conventional car (neither can exist for this car)"
     doc.h(1, f"hisride report: {v.name}")
     doc.p(f"hisride {__version__}. Roll-plane half-car with a hydraulically interconnected "
-          f"suspension compared with its two equivalent conventional cars. Road: "
+          f"suspension compared with {compared}. Road: "
           f"S(kappa) = {road.c:g} kappa^-{2 * road.w:g} ({road.sided}-sided), speeds "
           f"{', '.join(f'{s:g}' for s in speeds)} m/s, band {band[0]:g}-{band[1]:g} Hz. SI units.")
     doc.h(2, "Findings")
@@ -396,18 +679,26 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
               [(k, f"{val:.6g}", derived_unit(k)) for k, val in d.items()])
     doc.h(2, "Modes")
     rows = []
-    for name, ex, ss in (("HIS", fl.modes, ss_fl.modes),
-                         ("equivalent bounce", fl.equivalent_bounce.modes,
-                          ss_fl.equivalent_bounce.modes),
-                         ("equivalent roll", fl.equivalent_roll.modes, ss_fl.equivalent_roll.modes)):
-        for a, b in zip(ex, ss):
-            rows.append((name, a.label, f"{a.f_hz:.4f}", f"{a.zeta:.4f}", f"{b.f_hz:.4f}",
-                         f"{b.zeta:.4f}"))
+    ss_modes = ss_fl.all_modes
+    for name, ex in fl.all_modes.items():
+        ss = ss_modes.get(name)
+        for a in ex:
+            b = ss[a.label] if ss is not None else None
+            rows.append((_NAMES.get(name, name), a.label, f"{a.f_hz:.4f}", f"{a.zeta:.4f}",
+                         f"{b.f_hz:.4f}" if b else "-", f"{b.zeta:.4f}" if b else "-"))
     doc.table(["vehicle", "mode", "f_n exact [Hz]", "zeta exact", "f_n LTI [Hz]", "zeta LTI"], rows)
+    for name, why in missing_equivalents(ss_fl).items():
+        if name not in missing:
+            doc.p(f"From the LTI poles no {_NAMES[name]} car exists ({why}): its LTI columns "
+                  "are empty.")
     doc.h(2, "Equivalent conventional cars")
-    doc.table(["car", "k_e [N/m]", "c_e [N s/m]", "eigenvalue residual"],
-              [(_NAMES[n], f"{getattr(fl, n).k:.1f}", f"{getattr(fl, n).c:.1f}",
-                f"{getattr(fl, n).residual:.1e}") for n in ("equivalent_bounce", "equivalent_roll")])
+    if present:
+        doc.table(["car", "k_e [N/m]", "c_e [N s/m]", "eigenvalue residual"],
+                  [(_NAMES[n], f"{getattr(fl, n).k:.1f}", f"{getattr(fl, n).c:.1f}",
+                    f"{getattr(fl, n).residual:.1e}") for n in present])
+    for name, why in missing.items():
+        doc.p(f"No {_NAMES[name]} car exists: {why}. It is left out of every table and figure "
+              "of this report.")
     doc.h(2, "RMS ride indices")
     doc.p("Quadrature: adaptive Gauss-Kronrod integration of the exact response PSDs. H2: "
           "band-limited H2 norm of road filters + LTI model + ISO 2631-1 weightings; the road "
@@ -420,8 +711,10 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
         for k in RMS_KEYS:
             for n in quad.values:
                 q, hh = quad.values[n][s][k], h2.values[n][s][k]
+                change = (f"{_pct(q, quad.values['his'][s][k]):+.1f} %" if "his" in quad.values
+                          else "-")
                 rows.append((f"{s:g}", k, UNITS[k], _NAMES.get(n, n), f"{q:.5g}", f"{hh:.5g}",
-                             f"{_pct(q, quad.values['his'][s][k]):+.1f} %"))
+                             change))
     doc.table(["V [m/s]", "signal", "unit", "vehicle", "RMS quadrature", "RMS H2",
                "change vs HIS"], rows)
     doc.h(2, "Exact model vs LTI model")
