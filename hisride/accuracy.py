@@ -32,9 +32,8 @@ from .errors import ParameterError
 from .mechanics import DOFS
 from .params import Vehicle
 from .statespace import ROAD_INPUTS, assemble, lti, lti_frf
-from .vehicle import OUTPUTS, check_band
+from .vehicle import OUTPUTS, check_band, outputs_from_frf
 from .vehicle import frf as exact_frf
-from .vehicle import output_frf
 
 if TYPE_CHECKING:  # modes imports nothing of this module, but keep the load order one way
     from .modes import Modes
@@ -109,14 +108,20 @@ def exact_reference(v: Vehicle, band_hz=(0.0, 20.0), n_freq: int = 2001):
         cannot bind then).
     """
     f = _band_grid(band_hz, n_freq)
-    t, h = exact_frf(v, f), output_frf(v, f)
+    t, h = _exact(v, f)
     ref_lo, ref_hi = REFERENCE_BAND_HZ
     if f[0] <= ref_lo and f[-1] >= ref_hi:
         return f, t, h, None, None
-    g = np.linspace(ref_lo, ref_hi, int(n_freq))
-    floor_t = FLOOR_FRACTION * np.max(np.abs(exact_frf(v, g)), axis=0)
-    floor_h = FLOOR_FRACTION * np.max(np.abs(output_frf(v, g)), axis=0)
+    t_ref, h_ref = _exact(v, np.linspace(ref_lo, ref_hi, int(n_freq)))
+    floor_t = FLOOR_FRACTION * np.max(np.abs(t_ref), axis=0)
+    floor_h = FLOOR_FRACTION * np.max(np.abs(h_ref), axis=0)
     return f, t, h, floor_t, floor_h
+
+
+def _exact(v: Vehicle, f):
+    """Exact T and H on ``f`` from one solve (H from T, as output_frf does)."""
+    t = exact_frf(v, f)
+    return t, outputs_from_frf(v, 2j * np.pi * f, t)
 
 
 @dataclass(frozen=True)
