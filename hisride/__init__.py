@@ -7,7 +7,8 @@ The public API, re-exported here:
 * exact model: :func:`frf` (displacement FRFs, eq. 5), :func:`output_frf`
   (accelerations, tyre forces, deflections, eqs. 6-8);
 * modes: :func:`exact_modes`, :func:`equivalent`, :func:`fleet`;
-* state space: :func:`lti` (the car as a named-signal ``control.StateSpace``),
+* state space: :func:`lti` (the car as a named-signal ``control.StateSpace``,
+  its pipe-model order chosen by :func:`lti_order` to meet 1 % / 1 deg),
   :func:`lti_modes`, and ``frf(..., method="ss")``;
 * ride: :class:`Road`, :func:`response_psd`, :func:`rms_quadrature`,
   :func:`ride_system` + :func:`rms_h2`, :func:`rms_table`, :func:`simulate`,
@@ -24,11 +25,13 @@ __version__ = "0.1.0"
 
 from .errors import ConvergenceError, HisrideError, ModelError, ParameterError
 from .io import load_vehicle, save_vehicle, typical, vehicle_to_toml
-from .modes import Equivalent, Fleet, Mode, Modes, equivalent, exact_modes, fleet
+from .modes import (Equivalent, Fleet, Mode, Modes, equivalent, equivalents, exact_modes,
+                    fleet)
 from .params import (Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid,
                      Hydraulics, Pipe, Port, Valve, Vehicle)
 from .vehicle import OUTPUTS, frf, output_frf
 from .statespace import ROAD_INPUTS, lti
+from .order import AccuracyWarning, LtiOrder, lti_order
 from .modes import lti_modes
 from .road import Road
 from .ride import RMS_KEYS, response_psd, rms_h2, rms_quadrature, rms_table, ride_system, simulate
@@ -40,7 +43,8 @@ __all__ = [
     "Vehicle", "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics",
     "frf", "output_frf", "OUTPUTS", "lti", "ROAD_INPUTS", "lti_modes",
+    "AccuracyWarning", "LtiOrder", "lti_order",
     "Road", "RMS_KEYS", "response_psd", "rms_quadrature", "rms_h2", "rms_table", "ride_system",
     "simulate", "weighting",
-    "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "fleet",
+    "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "equivalents", "fleet",
 ]

@@ -35,6 +35,7 @@ from . import __version__
 from .errors import HisrideError, ModelError, ParameterError
 from .io import load_vehicle, typical
 from .mechanics import DOFS
+from .statespace import MAX_BRANCHES
 from .modes import fleet
 from .summary import EQUIVALENTS, missing_equivalents, non_finite, with_missing
 from .vehicle import INPUTS, check_band, check_freqs_hz, frf
@@ -48,8 +49,6 @@ FREQ_RANGE = (1e-6, 1e6)
 #: ``rms --method h2``) [Hz]: ride lies well inside; a band of 1e-100 Hz or
 #: 1e300 Hz has no meaning and no quadrature.
 BAND_RANGE = (1e-3, 1e3)
-#: Largest explicit ``check --branches`` (radial-mode branches per pipe).
-MAX_BRANCHES = 16
 #: Exit statuses.
 EXIT_ERROR, EXIT_INTERRUPTED, EXIT_TERMINATED = 2, 130, 143
 

@@ -262,14 +262,17 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, band_hz=(0.0, 20
     speed = check_speed(speed)
     fit = road_fit or fit_band_for(speed, check_band(band_hz))
     # one flat interconnect (no nesting): it is the expensive step of a design sweep
-    blocks = [road_block(road, v.body.track_width, speed, **fit), *_weighted_blocks(v, sys)]
+    band = check_band(band_hz)
+    blocks = [road_block(road, v.body.track_width, speed, **fit),
+              *_weighted_blocks(v, sys, band if math.isfinite(band[1]) else (0.0, 20.0))]
     return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
                                 inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
                                 name=safe_name(f"ride_{v.name}_{speed:g}"), check_unused=False)
 
 
-def _weighted_blocks(v: Vehicle, sys=None) -> list:
-    vehicle = vehicle_blocks(v) if sys is None else [sys]
+def _weighted_blocks(v: Vehicle, sys=None, band_hz=(0.0, 20.0)) -> list:
+    # the vehicle model sized for the band it will be evaluated over
+    vehicle = vehicle_blocks(v, band_hz=band_hz) if sys is None else [sys]
     return vehicle + [weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
                       weighting_block("We", "roll_acc", "roll_acc_we")]
 

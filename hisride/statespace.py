@@ -15,7 +15,6 @@ applies: ``control.poles``, ``bode_plot``, ``forced_response``, H2 norms.
 
 from __future__ import annotations
 
-import re
 import warnings
 from typing import Mapping
 
@@ -25,7 +24,7 @@ import numpy as np
 from .errors import ParameterError
 from .hydraulics.rational import DEFAULT_BRANCHES, DEFAULT_SEGMENTS, his_block
 from .mechanics import DOFS, MECH_OUTPUTS, mechanical_block
-from .params import Vehicle
+from .params import Vehicle, safe_name
 from .vehicle import OUTPUTS, check_band, check_freqs_hz
 
 __all__ = ["ROAD_INPUTS", "MAX_BRANCHES", "MAX_SEGMENTS", "lti", "assemble", "vehicle_blocks",
@@ -61,21 +60,12 @@ def _check_order(branches, segments) -> tuple[int, int]:
     return int(branches), int(segments)
 
 
-def _safe_name(name: str) -> str:
-    """A system name python-control accepts: characters outside [A-Za-z0-9_-] become '_'.
-
-    >>> _safe_name("car v1.2")
-    'car_v1_2'
-    """
-    return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "_"
-
-
 def _system_name(v: Vehicle, name) -> str:
     if name is None:
-        return _safe_name(v.name)
+        return safe_name(v.name)
     if not isinstance(name, str) or not name:
         raise ParameterError("name", name, "must be a non-empty str (the system name)")
-    return _safe_name(name)
+    return safe_name(name)
 
 
 def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,

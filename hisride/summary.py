@@ -8,14 +8,11 @@ import dataclasses
 import math
 
 from .hydraulics.network import his_stiffness, total_capacitance
+from .modes.equivalents import EQUIVALENTS
 from .params import FIELD_UNITS, Branch, Port, Vehicle
 
 __all__ = ["derived", "derived_unit", "parameter_rows", "DERIVED_UNITS", "EQUIVALENTS",
            "missing_equivalents", "with_missing", "non_finite"]
-
-#: The equivalent cars of a :class:`hisride.Fleet`, in study order.
-EQUIVALENTS = ("equivalent_bounce", "equivalent_roll")
-
 
 def derived(v: Vehicle) -> dict:
     """Derived quantities, SI units, as a flat JSON-ready dict.
@@ -131,7 +128,7 @@ def missing_equivalents(fl) -> dict:
         None (an equivalent that cannot exist); the reasons are its
         ``errors``.
     """
-    errors = getattr(fl, "errors", None) or {}
+    errors = fl.errors
     return {n: errors.get(n, "it could not be built") for n in EQUIVALENTS
             if getattr(fl, n) is None}
 

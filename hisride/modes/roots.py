@@ -184,12 +184,9 @@ def frozen_starts(v: Vehicle) -> list:
 
 
 def _start_system(v: Vehicle):
-    from ..hydraulics.rational import DEFAULT_BRANCHES, DEFAULT_SEGMENTS
-    from .. import statespace
-    build = getattr(statespace, "assemble", None)
-    if build is None:  # pragma: no cover - older statespace
-        return statespace.lti(v, branches=DEFAULT_BRANCHES, segments=DEFAULT_SEGMENTS)
-    return build(v, DEFAULT_BRANCHES, DEFAULT_SEGMENTS)
+    """The unchecked LTI model at the default order: its poles only start the search."""
+    from ..statespace import assemble
+    return assemble(v)
 
 
 def lti_starts(v: Vehicle) -> tuple | None:
