@@ -586,6 +586,12 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
                         ("left",) if v.is_symmetric else ("left", "right"), missing)
         warn = [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
                 for n, why in missing.items()]
+        agree = method_agreement(quad, h2)
+        if agree["max_rel_diff"] > H2_AGREEMENT:
+            warn.append(f"H2 and quadrature RMS differ by {100 * agree['max_rel_diff']:.1f} % "
+                        f"({agree['signal']} of {agree['vehicle']} at {agree['speed']:g} m/s, "
+                        f"more than {100 * H2_AGREEMENT:g} %): trust the quadrature of the "
+                        "exact model")
         results = {
             "hisride_version": __version__,
             "vehicle": v.name,
@@ -605,6 +611,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
             },
             "rms": {m: dict(t.as_dict(), vehicles=with_missing(t.as_dict()["vehicles"], missing))
                     for m, t in (("quadrature", quad), ("h2", h2))},
+            "rms_agreement": agree,
             "road_filters": filters,
             "reading": lines,
             "warnings": warn,
@@ -630,6 +637,26 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         _discard(tmp, planned)
         raise
     return Report(shown, files, results, time.perf_counter() - t0)
+
+
+#: Largest relative difference between H2 and quadrature RMS the report accepts
+#: silently: the LTI model's 1 % FRF bound, squared into a mean square, plus
+#: the road filters' fit.
+H2_AGREEMENT = 0.02
+
+
+def method_agreement(quad, h2) -> dict:
+    """The worst relative difference |h2 / quadrature - 1| over every vehicle,
+    speed and signal: {"max_rel_diff", "vehicle", "speed", "signal"}."""
+    worst = {"max_rel_diff": 0.0, "vehicle": None, "speed": None, "signal": None}
+    for name, per in quad.values.items():
+        for speed, vals in per.items():
+            for key, q in vals.items():
+                diff = abs(h2.values[name][speed][key] / q - 1) if q > 0 else 0.0
+                if diff > worst["max_rel_diff"]:
+                    worst = {"max_rel_diff": diff, "vehicle": name, "speed": speed,
+                             "signal": key}
+    return worst
 
 
 def _filter_summary(road: Road, track_width: float) -> dict:

@@ -57,11 +57,17 @@ def test_results_json_carries_everything(report_dir):
 def test_rms_csv_and_changes_against_his(report_dir):
     rows = list(csv.DictReader((report_dir / "rms.csv").open()))
     assert len(rows) == 3 * 2 * 8
-    his = [r for r in rows if r["vehicle"] == "his"]
-    assert all(float(r["change_vs_his_percent"]) == 0.0 for r in his)
+    his = {(r["speed_m_s"], r["signal"]): float(r["rms_quadrature"])
+           for r in rows if r["vehicle"] == "his"}
     for r in rows:
         q, h = float(r["rms_quadrature"]), float(r["rms_h2"])
         assert abs(h / q - 1) < 0.02
+        # the change is the quadrature RMS against the HIS car's at the same speed
+        expected = 100 * (q / his[r["speed_m_s"], r["signal"]] - 1)
+        assert float(r["change_vs_his_percent"]) == pytest.approx(expected, abs=0.01)
+    assert any(abs(float(r["change_vs_his_percent"])) > 10 for r in rows)
+    data = json.loads((report_dir / "results.json").read_text())
+    assert data["rms_agreement"]["max_rel_diff"] < 0.02 and data["warnings"] == []
 
 
 def test_index_is_self_contained_and_reads_from_numbers(report_dir):
@@ -446,3 +452,17 @@ def test_report_of_a_car_without_equivalent_roll(tmp_path, capsys, monkeypatch):
     assert any(x.startswith("No equivalent roll car exists") for x in reading)
     assert not [x for x in reading if "vs equivalent roll" in x or "same roll mode" in x]
     assert any("vs equivalent bounce" in x for x in reading)
+
+
+def test_h2_and_quadrature_disagreement_is_flagged():
+    """The report warns when H2 and quadrature differ by more than 2 %."""
+    from hisride.report import H2_AGREEMENT, method_agreement
+    from hisride.ride import RideRMS
+    road = hisride.Road()
+    base = {"his": {10.0: {"bounce_acc_wk": 1.0, "roll_acc_we": 2.0}}}
+    off = {"his": {10.0: {"bounce_acc_wk": 1.0 + 1.5 * H2_AGREEMENT, "roll_acc_we": 2.0}}}
+    quad = RideRMS("quadrature", (0.0, 20.0), road, (10.0,), base)
+    assert method_agreement(quad, RideRMS("h2", (0.0, 20.0), road, (10.0,), base))[
+        "max_rel_diff"] == 0.0
+    worst = method_agreement(quad, RideRMS("h2", (0.0, 20.0), road, (10.0,), off))
+    assert worst["signal"] == "bounce_acc_wk" and worst["max_rel_diff"] > H2_AGREEMENT
