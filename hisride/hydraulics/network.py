@@ -74,15 +74,37 @@ def total_capacitance(circuit: Circuit, hyd: Hydraulics) -> float:
         float(chamber_capacitance(circuit, hyd).sum())
 
 
-def circuit_chain(circuit: Circuit, hyd: Hydraulics, s, cache: dict | None = None):
-    """Chain matrix (a, b, c, d) port to port, chamber compressibility included."""
-    s = np.asarray(s, dtype=complex)
+def _with_chambers(abcd, circuit: Circuit, hyd: Hydraulics, s):
+    """A bare element chain (a, b, c, d) with the chamber compressibility at both ports."""
+    a, b, c, d = abcd
     cch = chamber_capacitance(circuit, hyd)
-    a, b, c, d = chain(circuit.elements, hyd.fluid, s, cache)
     y0, y1 = s * cch[0], s * cch[1]
     # [[1, 0], [y0, 1]] @ T @ [[1, 0], [y1, 1]], written out
     c, d = c + y0 * a, d + y0 * b
     return (a + b * y1, b, c + d * y1, d)
+
+
+def circuit_chain(circuit: Circuit, hyd: Hydraulics, s, cache: dict | None = None):
+    """Chain matrix (a, b, c, d) port to port, chamber compressibility included."""
+    s = np.asarray(s, dtype=complex)
+    return _with_chambers(chain(circuit.elements, hyd.fluid, s, cache), circuit, hyd, s)
+
+
+def chain_volume_stiffness(circuit: Circuit, hyd: Hydraulics, s, chain_of) -> np.ndarray:
+    """s Z(s) [Pa/m^3] from ``chain_of(s)``, the circuit's bare element chain
+    (exact or rational); chambers added here, s = 0 the exact limit 1 1^T / C_total."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    zero = s == 0
+    s_safe = np.where(zero, 1.0, s)
+    a, b, c, d = _with_chambers(chain_of(s_safe), circuit, hyd, s_safe)
+    out = np.empty(s.shape + (2, 2), dtype=complex)
+    scale = s_safe / c
+    out[:, 0, 0] = scale * a
+    out[:, 0, 1] = out[:, 1, 0] = scale
+    out[:, 1, 1] = scale * d
+    if np.any(zero):
+        out[zero] = 1.0 / total_capacitance(circuit, hyd)
+    return out
 
 
 def volume_stiffness(circuit: Circuit, hyd: Hydraulics, s, cache: dict | None = None) -> np.ndarray:
@@ -100,18 +122,8 @@ def volume_stiffness(circuit: Circuit, hyd: Hydraulics, s, cache: dict | None = 
     -------
     ndarray, shape (n, 2, 2)
     """
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
-    zero = s == 0
-    s_safe = np.where(zero, 1.0, s)
-    a, b, c, d = circuit_chain(circuit, hyd, s_safe, cache)
-    out = np.empty(s.shape + (2, 2), dtype=complex)
-    scale = s_safe / c
-    out[:, 0, 0] = scale * a
-    out[:, 0, 1] = out[:, 1, 0] = scale
-    out[:, 1, 1] = scale * d
-    if np.any(zero):
-        out[zero] = 1.0 / total_capacitance(circuit, hyd)
-    return out
+    return chain_volume_stiffness(circuit, hyd, s,
+                                  lambda x: chain(circuit.elements, hyd.fluid, x, cache))
 
 
 def port_impedance(circuit: Circuit, hyd: Hydraulics, s) -> np.ndarray:

@@ -67,7 +67,7 @@ from scipy import special
 from ..errors import ParameterError
 from ..params import Branch, Circuit, Fluid, Hydraulics, Pipe, Valve
 from .elements import multiply
-from .network import chamber_capacitance, port_areas, total_capacitance
+from .network import chain_volume_stiffness, chamber_capacitance, port_areas
 
 __all__ = ["DEFAULT_BRANCHES", "DEFAULT_SEGMENTS", "pipe_branches", "pipe_paths",
            "check_orders", "Network", "circuit_network", "circuit_block", "his_block",
@@ -603,27 +603,13 @@ def volume_stiffness(circuit: Circuit, hyd: Hydraulics, s, branches: int = DEFAU
     -------
     ndarray of complex, shape (n, 2, 2)
     """
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
     orders = check_orders(hyd, orders)
     segments = _check_int("segments", segments, 1)
     cache = {} if cache is None else cache
-    zero = s == 0
-    s_safe = np.where(zero, 1.0, s)
     path = _circuit_path(_circuit_index(circuit, hyd))
-    a, b, c, d = _chain(circuit.elements, hyd.fluid, s_safe, branches, segments, path, orders,
-                        cache)
-    cch = chamber_capacitance(circuit, hyd)
-    y0, y1 = s_safe * cch[0], s_safe * cch[1]
-    c, d = c + y0 * a, d + y0 * b
-    a, c = a + b * y1, c + d * y1
-    out = np.empty(s.shape + (2, 2), dtype=complex)
-    scale = s_safe / c
-    out[:, 0, 0] = scale * a
-    out[:, 0, 1] = out[:, 1, 0] = scale
-    out[:, 1, 1] = scale * d
-    if np.any(zero):
-        out[zero] = 1.0 / total_capacitance(circuit, hyd)
-    return out
+    return chain_volume_stiffness(
+        circuit, hyd, s,
+        lambda x: _chain(circuit.elements, hyd.fluid, x, branches, segments, path, orders, cache))
 
 
 _HIS_INPUTS = ["e_l", "e_r", "edot_l", "edot_r"]
