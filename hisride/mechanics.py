@@ -79,10 +79,13 @@ MECH_OUTPUTS = (
     "e_l", "e_r", "edot_l", "edot_r",                   # strut extensions and rates
     "bounce_acc", "roll_acc",                           # body accelerations
     "tyre_force_left", "tyre_force_right",              # dynamic tyre forces [N]
-    "deflection_left", "deflection_right",              # = e_l, e_r [m]
+    "deflection_left", "deflection_right",              # aliases of e_l, e_r [m]
+    "ydot_bl", "ydot_br",                               # body above the struts [m/s]
 )
-#: Inputs of :func:`mechanical_block`.
-MECH_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r", "F_l", "F_r")
+#: Inputs of :func:`mechanical_block`: road heights [m] and velocities [m/s],
+#: the HIS strut forces F [N] and actuator forces u [N] (both pushing body and
+#: wheel apart; they add).
+MECH_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r", "F_l", "F_r", "u_l", "u_r")
 
 
 def mechanical_block(v: Vehicle, name: str = "mech"):
@@ -92,8 +95,8 @@ def mechanical_block(v: Vehicle, name: str = "mech"):
 
         xi_l, xi_r       (road heights, m)       -->  +--------+ --> y_wl .. theta, rates,
         xidot_l, xidot_r (road velocities, m/s)  -->  |  mech  |     e_l, e_r, edot_l, edot_r,
-        F_l, F_r         (strut forces, N)       -->  +--------+     accelerations, tyre forces,
-                                                                     deflections
+        F_l, F_r         (HIS strut forces, N)   -->  |        |     accelerations, tyre forces,
+        u_l, u_r         (actuator forces, N)    -->  +--------+     deflections, ydot_bl, ydot_br
 
     States: x1 = Y and x2 = Ydot - M^-1 C_t xi, the velocity less the tyre
     damper's instantaneous kick, so that the road velocity never enters the
@@ -116,9 +119,10 @@ def mechanical_block(v: Vehicle, name: str = "mech"):
     l_rows = strut_rows(v.body.half_spacing)
     z42, i4 = np.zeros((4, 2)), np.eye(4)
     kick = minv @ ct                                  # Ydot = x2 + kick xi
-    # x' = A x + B [xi, xidot, F]
     a = np.block([[np.zeros((4, 4)), i4], [-minv @ k, -minv @ c]])
-    b = np.block([[kick, z42, z42], [minv @ (kt - c @ kick), z42, minv @ l_rows.T]])
+    # x' = A x + B [xi, xidot, F, u]: the actuators act where the struts do
+    b = np.block([[kick, z42, z42, z42],
+                  [minv @ (kt - c @ kick), z42, minv @ l_rows.T, minv @ l_rows.T]])
     # Outputs as rows of [x1, x2 | xi, xidot, F]
     rows_x, rows_u = [], []
 
@@ -126,27 +130,30 @@ def mechanical_block(v: Vehicle, name: str = "mech"):
         rows_x.append(cx)
         rows_u.append(cu)
 
-    zero_u = np.zeros(6)
+    n_u = len(MECH_INPUTS)
+    zero_u = np.zeros(n_u)
     for i in range(4):
         out(np.eye(8)[i], zero_u)
     for i in range(4):
-        out(np.eye(8)[4 + i], np.concatenate([kick[i], np.zeros(4)]))
+        out(np.eye(8)[4 + i], np.concatenate([kick[i], np.zeros(n_u - 2)]))
     for j in range(2):
         out(np.concatenate([l_rows[j], np.zeros(4)]), zero_u)
     for j in range(2):
         out(np.concatenate([np.zeros(4), l_rows[j]]),
-            np.concatenate([l_rows[j] @ kick, np.zeros(4)]))
+            np.concatenate([l_rows[j] @ kick, np.zeros(n_u - 2)]))
     for i in (2, 3):  # body accelerations: rows of the x2 equation (no kick on body rows)
         out(a[4 + i], b[4 + i])
     for j in range(2):  # k_t (xi - y_w) + c_t (xidot - ydot_w)
         cx = np.zeros(8)
         cx[j], cx[4 + j] = -kt[j, j], -ct[j, j]
-        cu = np.zeros(6)
+        cu = np.zeros(n_u)
         cu[j] = kt[j, j] - ct[j, j] * kick[j, j]
         cu[2 + j] = ct[j, j]
         out(cx, cu)
     for j in range(2):
         out(np.concatenate([l_rows[j], np.zeros(4)]), zero_u)
+    for sign in (1.0, -1.0):  # ydot +- b thetadot (the body rows carry no kick)
+        out(np.concatenate([np.zeros(4), [0.0, 0.0, 1.0, sign * v.body.half_spacing]]), zero_u)
     states = list(DOFS) + [f"{d}_rate" for d in DOFS]
     return control.ss(a, b, np.array(rows_x), np.array(rows_u), inputs=list(MECH_INPUTS),
                       outputs=list(MECH_OUTPUTS), states=states, name=name)

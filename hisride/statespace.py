@@ -27,11 +27,60 @@ from .mechanics import DOFS, MECH_OUTPUTS, mechanical_block
 from .params import Vehicle, safe_name
 from .vehicle import OUTPUTS, check_band, check_freqs_hz
 
-__all__ = ["ROAD_INPUTS", "MAX_BRANCHES", "MAX_SEGMENTS", "lti", "assemble", "vehicle_blocks",
+__all__ = ["ROAD_INPUTS", "ROAD_FORMS", "ACTUATOR_INPUTS", "SIGNALS", "MAX_BRANCHES",
+           "MAX_SEGMENTS", "lti", "assemble", "vehicle_blocks", "road_input_block", "describe",
            "lti_frf", "freqresp"]
 
 #: Inputs of :func:`lti`: road heights [m] and road velocities [m/s] at the tyres.
 ROAD_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r")
+#: Road inputs of each ``road=`` form of :func:`lti`.
+ROAD_FORMS = {
+    "heights": ROAD_INPUTS,
+    "modal": ("xi_s", "xi_a", "xidot_s", "xidot_a"),
+    "velocity": ("xidot_l", "xidot_r"),
+}
+#: Actuator inputs of ``lti(car, actuators=True)`` [N].
+ACTUATOR_INPUTS = ("u_l", "u_r")
+
+#: Unit and meaning of every named signal and state of :func:`lti` (the
+#: hydraulic states follow the patterns of :func:`describe`).
+SIGNALS = {
+    "xi_l": ("m", "road height under the left tyre"),
+    "xi_r": ("m", "road height under the right tyre"),
+    "xidot_l": ("m/s", "road velocity d(xi_l)/dt"),
+    "xidot_r": ("m/s", "road velocity d(xi_r)/dt"),
+    "xi_s": ("m", "in-phase road height (xi_l + xi_r) / 2"),
+    "xi_a": ("m", "anti-phase road height (xi_l - xi_r) / 2"),
+    "xidot_s": ("m/s", "d(xi_s)/dt"),
+    "xidot_a": ("m/s", "d(xi_a)/dt"),
+    "u_l": ("N", "actuator force at the left strut, pushing body and wheel apart"),
+    "u_r": ("N", "actuator force at the right strut, pushing body and wheel apart"),
+    "y_wl": ("m", "left wheel height"), "y_wr": ("m", "right wheel height"),
+    "y": ("m", "body bounce at the centre of mass"),
+    "theta": ("rad", "body roll, positive left side up"),
+    "ydot_wl": ("m/s", "left wheel velocity"), "ydot_wr": ("m/s", "right wheel velocity"),
+    "ydot": ("m/s", "body bounce velocity"), "thetadot": ("rad/s", "body roll rate"),
+    "e_l": ("m", "left strut extension, body point minus wheel"),
+    "e_r": ("m", "right strut extension"),
+    "edot_l": ("m/s", "left strut extension rate"), "edot_r": ("m/s", "right strut extension rate"),
+    "bounce_acc": ("m/s^2", "body bounce acceleration"),
+    "roll_acc": ("rad/s^2", "body roll acceleration"),
+    "tyre_force_left": ("N", "dynamic tyre force, left, positive compressing the tyre"),
+    "tyre_force_right": ("N", "dynamic tyre force, right"),
+    "deflection_left": ("m", "suspension deflection, left: an alias of e_l"),
+    "deflection_right": ("m", "suspension deflection, right: an alias of e_r"),
+    "ydot_bl": ("m/s", "body velocity above the left strut, ydot + b thetadot"),
+    "ydot_br": ("m/s", "body velocity above the right strut, ydot - b thetadot"),
+    "mech_y_wl": ("m", "state: left wheel height"), "mech_y_wr": ("m", "state: right wheel height"),
+    "mech_y": ("m", "state: body bounce"), "mech_theta": ("rad", "state: body roll"),
+    "mech_y_wl_rate": ("m/s", "state: left wheel velocity less the tyre damper's kick, "
+                              "ydot_wl - (c_t / m_u) xi_l"),
+    "mech_y_wr_rate": ("m/s", "state: right wheel velocity less (c_t / m_u) xi_r"),
+    "mech_y_rate": ("m/s", "state: body bounce velocity"),
+    "mech_theta_rate": ("rad/s", "state: body roll rate"),
+    "road_xi_l": ("m", "state (road='velocity'): road height under the left tyre"),
+    "road_xi_r": ("m", "state (road='velocity'): road height under the right tyre"),
+}
 #: Largest explicit pipe model order accepted (branches per pipe, Pi-sections
 #: per pipe).  16 x 16 on the canonical car is 1,166 states: about 1 s to
 #: build, 20 ms to check (:func:`hisride.order.check_order`), 4 s for the
@@ -68,8 +117,68 @@ def _system_name(v: Vehicle, name) -> str:
     return safe_name(name)
 
 
+def road_input_block(road: str = "heights"):
+    """The block that turns a ``road=`` form's inputs into the tyres' road inputs.
+
+    ::
+
+        "modal":    xi_s, xi_a, xidot_s, xidot_a --> [gain] --> xi_l = xi_s + xi_a,
+                                                                xi_r = xi_s - xi_a, rates alike
+        "velocity": xidot_l, xidot_r --> [integrators: states road_xi_l, road_xi_r] --> xi_l, xi_r
+
+    None for ``"heights"`` (the tyres' inputs themselves).  With
+    ``"velocity"`` the road heights are states (poles at s = 0): white noise
+    into it is a Brownian road and step/impulse responses are physical.
+    """
+    if road not in ROAD_FORMS:
+        raise ParameterError("road", road, f"must be one of {', '.join(map(repr, ROAD_FORMS))}")
+    if road == "heights":
+        return None
+    if road == "modal":
+        m = np.array([[1.0, 1.0], [1.0, -1.0]])
+        d = np.block([[m, np.zeros((2, 2))], [np.zeros((2, 2)), m]])
+        return control.ss(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((4, 0)), d,
+                          inputs=list(ROAD_FORMS["modal"]), outputs=list(ROAD_INPUTS),
+                          name="road_modal")
+    return control.ss(np.zeros((2, 2)), np.eye(2), np.eye(2), np.zeros((2, 2)),
+                      inputs=["xidot_l", "xidot_r"], outputs=["xi_l", "xi_r"],
+                      states=["xi_l", "xi_r"], name="road")
+
+
+def describe(sys) -> list:
+    """Unit and meaning of every input, output and state of ``sys`` (from :func:`lti`).
+
+    Returns
+    -------
+    list of (kind, name, unit, meaning)
+        ``kind`` is ``"input"``, ``"output"`` or ``"state"``.  Hydraulic
+        states are ``his_<circuit>_p<i>`` (a node pressure about the mean, in
+        MPa; each closed circuit's volume conservation removes one) and
+        ``his_<circuit>_q<i>`` (a branch flow of the pipe model, in 1e-4
+        m^3/s); ``p_<side>_<chamber>`` outputs are chamber pressures [Pa].
+    """
+    import re
+    rows = []
+    for kind, names in (("input", sys.input_labels), ("output", sys.output_labels),
+                        ("state", sys.state_labels)):
+        for n in names:
+            if n in SIGNALS:
+                rows.append((kind, n, *SIGNALS[n]))
+            elif re.fullmatch(r"p_(left|right)_(lower|upper)", n):
+                rows.append((kind, n, "Pa", f"dynamic pressure of the {n[2:].replace('_', ' ')} "
+                                            "chamber"))
+            elif re.fullmatch(r"his_.+_p\d+", n):
+                rows.append((kind, n, "MPa", "hydraulic node pressure about the mean"))
+            elif re.fullmatch(r"his_.+_q\d+", n):
+                rows.append((kind, n, "1e-4 m^3/s", "flow in one branch of a pipe model"))
+            else:
+                rows.append((kind, n, "?", "not a signal of hisride.lti"))
+    return rows
+
+
 def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
-        name: str | None = None, band_hz=(0.0, 20.0)) -> control.StateSpace:
+        name: str | None = None, band_hz=(0.0, 20.0), actuators: bool = False,
+        road: str = "heights") -> control.StateSpace:
     """The vehicle as one LTI system with named signals, accurate over ``band_hz``.
 
     Parameters
@@ -94,14 +203,34 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
         rejects ``.``).
     band_hz : (float, float)
         Band [Hz] the model must be accurate over, finite.
+    actuators : bool
+        Add the inputs :data:`ACTUATOR_INPUTS` ``u_l, u_r`` [N]: forces at the
+        struts pushing body and wheel apart, in parallel with the HIS and the
+        springs (default False).
+    road : {"heights", "modal", "velocity"}
+        Road inputs (:data:`ROAD_FORMS`): the tyres' heights and velocities
+        (default); the in-phase and anti-phase parts ``xi_s, xi_a`` and their
+        rates; or the road velocities ``xidot_l, xidot_r`` alone, the heights
+        then being states ``road_xi_l, road_xi_r`` (:func:`road_input_block`).
 
     Returns
     -------
     control.StateSpace
-        Inputs :data:`ROAD_INPUTS`; outputs those of
-        :data:`hisride.mechanics.MECH_OUTPUTS` (DOFs, rates, strut extensions
-        and rates, body accelerations, tyre forces, deflections) and, for an
-        HIS car, the chamber pressures ``p_<side>_<chamber>`` [Pa].
+        Inputs: the road form's, then ``u_l, u_r`` if ``actuators``; outputs
+        those of :data:`hisride.mechanics.MECH_OUTPUTS` (DOFs, rates, strut
+        extensions and rates, body accelerations, tyre forces, deflections,
+        body velocities above the struts) and, for an HIS car, the chamber
+        pressures ``p_<side>_<chamber>`` [Pa].  Every signal and state, with
+        its unit: :func:`describe` (:data:`SIGNALS`).
+
+        States: ``mech_y_wl .. mech_theta`` (the DOFs, m and rad) and
+        ``mech_<dof>_rate``: the DOF rates, except that a wheel's is its
+        velocity less the tyre damper's kick, ydot_w - (c_t / m_u) xi, so that
+        the road velocity enters no state equation (the output ``ydot_wl`` is
+        the true velocity); the hydraulic states ``his_<circuit>_p<i>`` are
+        node pressures in MPa and ``his_<circuit>_q<i>`` pipe-branch flows in
+        1e-4 m^3/s (one pressure per circuit is removed by its volume
+        conservation).
 
     Raises
     ------
@@ -135,16 +264,21 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
     if not np.isfinite(hi):
         raise ParameterError("band_hz", band_hz, "must be finite (the band the model is "
                              "checked over)")
+    if not isinstance(actuators, bool):
+        raise ParameterError("actuators", actuators, "must be True or False")
+    road_input_block(road)   # validates the form
+    signals = {"actuators": actuators, "road": road}
     auto = branches is None and segments is None
     if not auto:
         branches, segments = _check_order(DEFAULT_BRANCHES if branches is None else branches,
                                           DEFAULT_SEGMENTS if segments is None else segments)
     if v.hydraulics is None:
-        return assemble(v, name=name)
+        return assemble(v, name=name, **signals)
     from .order import AccuracyWarning, check_order, lti_order
     if auto:
         chosen = lti_order(v, (lo, hi))
-        return assemble(v, chosen.branches, chosen.segments, name, orders=chosen.orders)
+        return assemble(v, chosen.branches, chosen.segments, name, orders=chosen.orders,
+                        **signals)
     acc = check_order(v, branches, segments, (lo, hi))
     if not acc.within():
         out, inp, mag, phase = acc.worst()
@@ -154,11 +288,12 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
             f"{acc.max_phase_deg:.2f} deg (worst entry {out}/{inp}: {mag:.2%}, "
             f"{phase:.2f} deg); omit branches and segments to let hisride.lti choose an "
             "order that meets it"), stacklevel=2)
-    return assemble(v, branches, segments, name)
+    return assemble(v, branches, segments, name, **signals)
 
 
 def assemble(v: Vehicle, branches: int = DEFAULT_BRANCHES, segments: int = DEFAULT_SEGMENTS,
-             name: str | None = None, orders: Mapping | None = None) -> control.StateSpace:
+             name: str | None = None, orders: Mapping | None = None, actuators: bool = False,
+             road: str = "heights") -> control.StateSpace:
     """The vehicle's LTI system at a given pipe model order, unchecked.
 
     :func:`lti` without the accuracy check: for internal use where a model
@@ -177,15 +312,20 @@ def assemble(v: Vehicle, branches: int = DEFAULT_BRANCHES, segments: int = DEFAU
         Per-pipe ``(branches, segments)`` by pipe path
         (:func:`hisride.hydraulics.rational.pipe_paths`), overriding the
         uniform order (:attr:`hisride.order.LtiOrder.orders`).
+    actuators, road
+        As in :func:`lti`.
     """
     v = _check_vehicle(v)
     name = _system_name(v, name)
     blocks = _blocks(v, *_check_order(branches, segments), orders)
     outputs = list(MECH_OUTPUTS) + [s for b in blocks[1:] for s in b.output_labels
                                     if s.startswith("p_")]
-    return control.interconnect(blocks, inplist=list(ROAD_INPUTS), outlist=outputs,
-                                inputs=list(ROAD_INPUTS), outputs=outputs,
-                                name=name, check_unused=False)
+    front = road_input_block(road)
+    if front is not None:
+        blocks.append(front)
+    inputs = list(ROAD_FORMS[road]) + (list(ACTUATOR_INPUTS) if actuators else [])
+    return control.interconnect(blocks, inplist=inputs, outlist=outputs, inputs=inputs,
+                                outputs=outputs, name=name, check_unused=False)
 
 
 def _blocks(v: Vehicle, branches: int, segments: int, orders=None) -> list:
