@@ -212,6 +212,9 @@ class Page:
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
     exe = find_browser()
+    if exe is None and os.environ.get("HISRIDE_CHROMIUM"):
+        pytest.skip(f"HISRIDE_CHROMIUM={os.environ['HISRIDE_CHROMIUM']!r} is not an executable: "
+                    "the report is not checked in a browser")
     if exe is None:
         pytest.skip("Chromium not found (install it, e.g. `apt-get install chromium`, or set "
                     "HISRIDE_CHROMIUM): the report is not checked in a browser")
