@@ -20,6 +20,7 @@ written only when the command has succeeded).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import contextlib
 import io
 import json
@@ -283,14 +284,18 @@ def _road(args):
                                  f"cannot be combined with {', '.join(given)} (an ISO 8608 "
                                  "class fixes c, w = 1 and a one-sided PSD); give one or the "
                                  "other")
-        return Road.iso8608(args.iso_class)
-    kw = {"c": args.road_c, "w": args.road_w, "sided": args.sided}
-    kw = {k: v for k, v in kw.items() if v is not None}
-    try:
-        return Road(**kw)
-    except ParameterError as err:   # "Road.c = ..." -> "--road-c = ..."
-        key = err.field.rsplit(".", 1)[-1]
-        raise ParameterError(_ROAD_FLAGS.get(key, err.field), err.value, err.allowed) from None
+        road = Road.iso8608(args.iso_class)
+    else:
+        kw = {"c": args.road_c, "w": args.road_w, "sided": args.sided}
+        kw = {k: v for k, v in kw.items() if v is not None}
+        try:
+            road = Road(**kw)
+        except ParameterError as err:   # "Road.c = ..." -> "--road-c = ..."
+            key = err.field.rsplit(".", 1)[-1]
+            raise ParameterError(_ROAD_FLAGS.get(key, err.field), err.value,
+                                 err.allowed) from None
+    # the coherence of the two tracks combines with either description of the road
+    return dataclasses.replace(road, coherence=args.coherence)
 
 
 def _speeds(values, flag: str = "--speed", default=("10", "30")) -> list[float]:
@@ -462,6 +467,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="read c as a one-sided (default) or two-sided PSD")
     sp.add_argument("--iso-class", choices=list("ABCDEFGH"),
                     help="ISO 8608 road class instead of --road-c/--road-w/--sided")
+    sp.add_argument("--coherence", choices=["isotropic", "full", "none"], default="isotropic",
+                    help="the two tracks: one isotropic surface (default), identical, or "
+                         "independent")
     sp.set_defaults(func=_cmd_rms)
 
     sp = sub.add_parser("weighting", help="ISO 2631-1 frequency weighting magnitudes")

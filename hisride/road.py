@@ -29,7 +29,8 @@ from scipy.optimize import least_squares
 from .errors import ModelError, ParameterError
 from .params import _number
 
-__all__ = ["Road", "ISO8608_CLASSES", "FIT_BAND", "fit_band_for", "check_speed", "coherence", "temporal_psd", "spectral_matrix",
+__all__ = ["COHERENCES", "track_coherence", "Road", "ISO8608_CLASSES", "FIT_BAND",
+           "fit_band_for", "check_speed", "coherence", "temporal_psd", "spectral_matrix",
            "track_psds", "RoadFilter", "road_filters", "road_block", "profiles"]
 
 #: ISO 8608 road classes: geometric-mean G_d(n0) [m^3] at n0 = 0.1 cycles/m
@@ -38,6 +39,8 @@ ISO8608_CLASSES = {k: 16e-6 * 4 ** i for i, k in enumerate("ABCDEFGH")}
 ISO8608_N0 = 0.1
 
 
+#: Coherence choices of :class:`Road` (:func:`track_coherence`).
+COHERENCES = ("isotropic", "full", "none")
 #: Largest roughness coefficient accepted [m^2 (cycles/m)^(2w-1)]: 60x ISO 8608 class H.
 C_MAX = 1e-2
 
@@ -57,11 +60,16 @@ class Road:
     sided : {"one", "two"}
         How to read c: ``"one"`` (default) as a one-sided PSD; ``"two"`` as a
         two-sided one (one-sided PSD = 2 S).
+    coherence : {"isotropic", "full", "none"}
+        How the two tracks relate (:func:`track_coherence`): samples of one
+        isotropic surface (default, the seed paper's model), identical tracks
+        (a pure bounce input), or independent tracks.
     """
 
     c: float = 50e-8
     w: float = 1.25
     sided: str = "one"
+    coherence: str = "isotropic"
 
     def __post_init__(self):
         _number(self, "c", unit="m^2 (cycle/m)^(2w-1)")
@@ -74,6 +82,9 @@ class Road:
                                  "single-slope road needs w > 0.5)")
         if self.sided not in ("one", "two"):
             raise ParameterError("Road.sided", self.sided, "must be 'one' or 'two'")
+        if self.coherence not in COHERENCES:
+            raise ParameterError("Road.coherence", self.coherence,
+                                 f"must be one of {', '.join(map(repr, COHERENCES))}")
 
     @classmethod
     def iso8608(cls, road_class: str) -> "Road":
@@ -99,8 +110,13 @@ class Road:
             return self.one_sided_c * np.abs(kappa) ** (-2 * self.w)
 
     def as_dict(self) -> dict:
-        """{"c": .., "w": .., "sided": ..}: the JSON form."""
-        return {"c": self.c, "w": self.w, "sided": self.sided}
+        """{"c": .., "w": .., "sided": ..}: the JSON form (plus ``"coherence"``
+        when it is not the default ``"isotropic"``, so that the first wave's
+        JSON stays as it was)."""
+        out = {"c": self.c, "w": self.w, "sided": self.sided}
+        if self.coherence != "isotropic":
+            out["coherence"] = self.coherence
+        return out
 
 
 def coherence(kappa, track_width: float, w: float) -> np.ndarray:
@@ -127,6 +143,20 @@ def coherence(kappa, track_width: float, w: float) -> np.ndarray:
     # kve = K e^x keeps large x finite; x^w e^-x underflows harmlessly to 0
     out[pos] = 2 ** (1 - w) / special.gamma(w) * np.exp(w * np.log(xp) - xp) * special.kve(w, xp)
     return out
+
+
+def track_coherence(road: Road, kappa, track_width: float) -> np.ndarray:
+    """Coherence of the two tracks of ``road`` at spatial frequency ``kappa``.
+
+    ``"isotropic"``: :func:`coherence` at the track width; ``"full"``: 1
+    (identical tracks); ``"none"``: 0 (independent tracks).
+    """
+    kappa = np.asarray(kappa, dtype=float)
+    if road.coherence == "full":
+        return np.ones_like(kappa)
+    if road.coherence == "none":
+        return np.zeros_like(kappa)
+    return coherence(kappa, track_width, road.w)
 
 
 def temporal_psd(road: Road, freqs_hz, speed: float) -> np.ndarray:
@@ -173,7 +203,8 @@ def spectral_matrix(road: Road, freqs_hz, speed: float, track_width: float) -> n
     """The 2x2 one-sided road spectral matrix S_xi of eq. (2).
 
     S_xi = G(f) [[1, gamma], [gamma, 1]]: equal direct spectra (homogeneity)
-    and a real cross-spectrum fixed by the track width (isotropy).
+    and a real cross-spectrum fixed by the track width (isotropy), or by the
+    road's other coherence choice (:func:`track_coherence`).
 
     Parameters
     ----------
@@ -192,7 +223,7 @@ def spectral_matrix(road: Road, freqs_hz, speed: float, track_width: float) -> n
     """
     f = np.asarray(freqs_hz, dtype=float)
     g = temporal_psd(road, f, speed)
-    gam = coherence(f / speed, track_width, road.w)
+    gam = track_coherence(road, f / speed, track_width)
     out = np.empty(f.shape + (2, 2))
     out[..., 0, 0] = out[..., 1, 1] = g
     out[..., 0, 1] = out[..., 1, 0] = g * gam
@@ -207,6 +238,9 @@ def track_psds(road: Road, kappa, track_width: float) -> tuple[np.ndarray, np.nd
     real), so each can be shaped from its own white noise.
     """
     g = road.spatial_psd(kappa)
+    if road.coherence != "isotropic":
+        gam = track_coherence(road, kappa, track_width)
+        return g * (1 + gam) / 2, g * (1 - gam) / 2
     gam = coherence(kappa, track_width, road.w)
     # 1 - gamma cancels for small x: use the exact series there
     if abs(road.w - round(road.w)) > 0.05:
@@ -261,6 +295,8 @@ class RoadFilter:
     def psd(self, kappa) -> np.ndarray:
         """One-sided spatial PSD of the filter's output [m^2 / (cycle/m)]."""
         om = 2 * np.pi * np.asarray(kappa, dtype=float)
+        if self.gain == 0:   # the anti-phase part of identical tracks
+            return np.zeros_like(om)
         return 2 * np.exp(2 * _log_mag(np.log(self.gain), np.log(self.zeros),
                                        np.log(self.poles), om))
 
@@ -389,9 +425,11 @@ def road_filters(road: Road, track_width: float, band: tuple = FIT_BAND,
         raise ParameterError("n_poles - n_zeros", n_poles - n_zeros,
                              "must be >= 2 (the road velocity must be a proper output)")
     _number(type("Track", (), {"track_width": track_width})(), "track_width", unit="m")
-    fits = tuple(_fit(lambda k, i=i: track_psds(road, k, track_width)[i], band, n_poles, n_zeros)
-                 for i in (0, 1))
-    return fits
+    fits = [_fit(lambda k, i=i: track_psds(road, k, track_width)[i], band, n_poles, n_zeros)
+            if not (i == 1 and road.coherence == "full") else None for i in (0, 1)]
+    if fits[1] is None:   # identical tracks: no anti-phase part, a filter of gain 0
+        fits[1] = RoadFilter(0.0, fits[0].zeros, fits[0].poles, fits[0].band, 0.0)
+    return tuple(fits)
 
 
 def road_block(road: Road, track_width: float, speed: float, name: str = "road",

@@ -246,3 +246,8 @@ def test_missing_equivalent_keeps_the_his_results():
     assert len(fl.warnings) == 1 and "\n" not in fl.warnings[0]
     with pytest.raises(hisride.ConvergenceError):
         hisride.modes.equivalents(fl.his, fl.modes)
+
+
+def test_mode_repr_shows_frequency_and_damping(fleet):
+    text = repr(fleet.modes.roll)
+    assert text.startswith("Mode('roll', f_n=2.055 Hz, zeta=0.24")

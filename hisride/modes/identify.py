@@ -87,6 +87,10 @@ class Mode:
         """{"f_hz": .., "zeta": ..}: the JSON form of the CLI."""
         return {"f_hz": self.f_hz, "zeta": self.zeta}
 
+    def __repr__(self) -> str:
+        return (f"Mode({self.label!r}, f_n={self.f_hz:.4g} Hz, zeta={self.zeta:.3g}, "
+                f"pole={self.pole:.6g})")
+
 
 @dataclass(frozen=True)
 class Modes:
