@@ -17,9 +17,14 @@ def test_pipe_is_reciprocal(friction, length, diameter):
     a, b, c, d = el.pipe(hisride.Pipe(length, diameter, friction), FLUID, 1j * OMEGA)
     # det T = 1 is reciprocity; cosh^2 - sinh^2 loses digits only as |cosh|^2 grows.
     np.testing.assert_allclose(a * d - b * c, 1.0, atol=1e-9 * np.max(np.abs(a)) ** 2)
-    # The two-port admittance from T without assuming det = 1 is symmetric.
-    y12, y21 = -(a * d - b * c) / b, -1.0 / b
-    np.testing.assert_allclose(y12, y21, rtol=1e-9)
+    # A uniform line is a one-parameter group in its length: T(L) = T(L/2) T(L/2)
+    # (cosh/sinh addition theorems; the propagation operator must be linear in L and
+    # the characteristic impedance independent of it).  The product of two
+    # half-pipes loses digits as |cosh(G/2)|^2 grows: the same floor as above.
+    half = el.pipe(hisride.Pipe(length / 2, diameter, friction), FLUID, 1j * OMEGA)
+    two = el.multiply(half, half)
+    for x, y in zip((a, b, c, d), two):
+        np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-9 * np.max(np.abs(x)))
 
 
 def test_dissipative_pipe_low_frequency_limit():
@@ -38,11 +43,77 @@ def test_dissipative_pipe_low_frequency_limit():
 
 
 def test_dissipative_pipe_high_frequency_tends_to_lossless():
-    p, q = hisride.Pipe(1.0, 0.025), hisride.Pipe(1.0, 0.025, "lossless")
-    s = 1j * 2 * np.pi * 1e5  # boundary layer ~ r0 / 1300: friction negligible
+    """Far above the viscous corner the boundary layer is thin and
+    F = I0(x)/I2(x) = 1 + 2/x + 3/x^2 + O(x^-3), x = r0 sqrt(s/nu) (Hankel's
+    expansion of I1/I0 = 1 - 1/(2x) - ...): friction fades as 1/|x|."""
+    p = hisride.Pipe(1.0, 0.025)
+    s = 1j * 2 * np.pi * np.array([1e3, 1e4, 1e5, 1e6])
+    x = p.radius * np.sqrt(s / FLUID.viscosity)    # |x| = 180 ... 5700
     f = el.pipe_friction_factor(p, FLUID, s)
-    assert abs(f - 1) < 2e-2
-    assert el.pipe_friction_factor(q, FLUID, s) == 1
+    # the neglected x^-3 term has a coefficient of order 10: 20 / |x|^3 bounds it
+    assert np.all(np.abs(f - (1 + 2 / x + 3 / x ** 2)) <= 20 / np.abs(x) ** 3)
+    assert np.all(np.abs(f - 1) > 1 / np.abs(x))   # ... and it is still there
+
+
+def test_lossless_pipe_is_the_ideal_transmission_line():
+    """T = [[cos kL, j Zc sin kL], [j sin kL / Zc, cos kL]], k = omega / c,
+    Zc = rho c / A (no attenuation, real characteristic impedance)."""
+    p = hisride.Pipe(2.0, 0.02, "lossless")
+    w = 2 * np.pi * np.array([0.1, 7.0, 90.0, 400.0])   # kL from 1e-3 to 3.8 rad
+    a, b, c, d = el.pipe(p, FLUID, 1j * w)
+    kl = w * p.length / FLUID.wave_speed
+    zc = FLUID.density * FLUID.wave_speed / (np.pi * 0.02 ** 2 / 4)
+    np.testing.assert_allclose(a, np.cos(kl), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(d, np.cos(kl), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b, 1j * zc * np.sin(kl), rtol=1e-12)
+    np.testing.assert_allclose(c, 1j * np.sin(kl) / zc, rtol=1e-12)
+
+
+@pytest.mark.parametrize("friction", ["dissipative", "linear", "lossless"])
+def test_pipe_at_s_zero_is_the_poiseuille_resistance(friction):
+    """At s = 0 a pipe is a pure series resistance, 128 mu L / (pi d^4) (zero for
+    the lossless model), with no shunt flow: T = [[1, R], [0, 1]] exactly.  Just
+    above s = 0 the shunt term is the line's compressibility, c ~ s pi d^2 L / (4 beta),
+    and the series term tends continuously to R."""
+    length, diameter = 1.3, 0.012
+    p = hisride.Pipe(length, diameter, friction)
+    r = 0.0 if friction == "lossless" else \
+        128 * FLUID.dynamic_viscosity * length / (np.pi * diameter ** 4)
+    a, b, c, d = el.pipe(p, FLUID, np.array([0.0]))
+    assert (a[0], b[0], c[0], d[0]) == pytest.approx((1.0, r, 0.0, 1.0), rel=1e-12, abs=1e-300)
+    # s = 1e-6 rad/s: the next terms are s L/c-small (1e-9) and, for the series
+    # term, s I / R ~ 1e-6 (I the inertance): rtol 1e-5 for b, 1e-8 for c/s.
+    s = np.array([1e-6j])
+    a, b, c, d = el.pipe(p, FLUID, s)
+    cap = np.pi * diameter ** 2 * length / (4 * FLUID.bulk_modulus)
+    np.testing.assert_allclose((c / s).real, cap, rtol=1e-8)
+    if friction == "lossless":   # s I, no resistance
+        np.testing.assert_allclose(b, s * FLUID.density * length / p.area, rtol=1e-8)
+    else:
+        np.testing.assert_allclose(b.real, r, rtol=1e-5)
+
+
+def test_linear_friction_pipe_is_poiseuille_resistance_plus_plug_inertance():
+    """The ``linear`` model alone: series impedance Zc sinh G = Z L (1 + G^2/6 + ...)
+    with Z L = R + s rho L / A, R = 128 mu L / (pi d^4) (steady Poiseuille, no
+    4/3 correction), and shunt sinh G / Zc = s A L / beta (1 + G^2/6 + ...).  Over
+    1e-3 ... 1 rad/s, |G|^2 / 6 <= 1e-6: rtol 1.5 |G|^2 / 6 (the G^4 terms are 1e-12)."""
+    length, diameter = 2.0, 0.02
+    p = hisride.Pipe(length, diameter, "linear")
+    w = np.logspace(-3, 0, 7)
+    s = 1j * w
+    a, b, c, d = el.pipe(p, FLUID, s)
+    area = np.pi * diameter ** 2 / 4
+    r = 128 * FLUID.dynamic_viscosity * length / (np.pi * diameter ** 4)
+    gamma2 = (s * length / FLUID.wave_speed) ** 2 * (1 + r / length * area / (s * FLUID.density))
+    tol = 1.5 * np.abs(gamma2) / 6
+    assert np.max(tol) < 2e-6
+    np.testing.assert_array_less(np.abs(b / (r + s * FLUID.density * length / area) - 1), tol)
+    np.testing.assert_array_less(np.abs(c / (s * area * length / FLUID.bulk_modulus) - 1), tol)
+    np.testing.assert_array_less(np.abs(a - 1), 1.5 * np.abs(gamma2) / 2)   # cosh G - 1 = G^2/2
+    # unlike the dissipative model, whose low-frequency inertance is 4/3 rho L / A
+    q = el.pipe(hisride.Pipe(length, diameter), FLUID, s[:1])[1]
+    assert (q.imag / w[0]) / (b[0].imag / w[0]) == pytest.approx(4 / 3, rel=1e-3)
 
 
 def test_bessel_factor_does_not_overflow():
