@@ -32,6 +32,7 @@ from .params import (Accumulator, Body, Branch, Circuit, Corner, Cylinder, Fluid
 from .vehicle import OUTPUTS, frf, output_frf
 from .statespace import ROAD_INPUTS, lti
 from .order import AccuracyWarning, LtiOrder, lti_order
+from .reduce import reduction
 from .modes import lti_modes
 from .road import Road
 from .ride import RMS_KEYS, response_psd, rms_h2, rms_quadrature, rms_table, ride_system, simulate
@@ -43,7 +44,7 @@ __all__ = [
     "Vehicle", "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics",
     "frf", "output_frf", "OUTPUTS", "lti", "ROAD_INPUTS", "lti_modes",
-    "AccuracyWarning", "LtiOrder", "lti_order",
+    "AccuracyWarning", "LtiOrder", "lti_order", "reduction",
     "Road", "RMS_KEYS", "response_psd", "rms_quadrature", "rms_h2", "rms_table", "ride_system",
     "simulate", "weighting",
     "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "equivalents", "fleet",

@@ -117,6 +117,29 @@ def _system_name(v: Vehicle, name) -> str:
     return safe_name(name)
 
 
+def _check_actuators(v: Vehicle, sys: control.StateSpace, band_hz) -> None:
+    """ModelError unless the u -> DOF responses of ``sys`` are within the accuracy
+    bound of the exact ones, D(j w)^-1 L^T (normalised per entry as
+    :mod:`hisride.accuracy` does)."""
+    from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, entry_errors
+    from .errors import ModelError
+    from .mechanics import strut_rows
+    from .vehicle import dynamic_stiffness
+    f = np.linspace(band_hz[0], band_hz[1], 401)
+    rows = [sys.output_labels.index(d) for d in DOFS]
+    cols = [sys.input_labels.index(u) for u in ACTUATOR_INPUTS]
+    sub = control.ss(sys.A, np.asarray(sys.B)[:, cols], np.asarray(sys.C)[rows],
+                     np.asarray(sys.D)[np.ix_(rows, cols)])
+    got = freqresp(sub, 2 * np.pi * f)
+    exact = np.linalg.solve(dynamic_stiffness(v, 2j * np.pi * f),
+                            strut_rows(v.body.half_spacing).T[None])
+    mag, phase = entry_errors(got, exact)
+    if mag.max() > MAG_BOUND or phase.max() > PHASE_BOUND_DEG:
+        raise ModelError(f"the reduced model of {v.name!r} misses the accuracy bound on its "
+                         f"actuator inputs: {mag.max():.2%}, {phase.max():.2f} deg; use "
+                         "reduce=False")
+
+
 def road_input_block(road: str = "heights"):
     """The block that turns a ``road=`` form's inputs into the tyres' road inputs.
 
@@ -178,7 +201,7 @@ def describe(sys) -> list:
 
 def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
         name: str | None = None, band_hz=(0.0, 20.0), actuators: bool = False,
-        road: str = "heights") -> control.StateSpace:
+        road: str = "heights", reduce: bool = False) -> control.StateSpace:
     """The vehicle as one LTI system with named signals, accurate over ``band_hz``.
 
     Parameters
@@ -212,6 +235,14 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
         (default); the in-phase and anti-phase parts ``xi_s, xi_a`` and their
         rates; or the road velocities ``xidot_l, xidot_r`` alone, the heights
         then being states ``road_xi_l, road_xi_r`` (:func:`road_input_block`).
+    reduce : bool
+        Return the ride-band model for design (:func:`hisride.reduce.reduce_for`):
+        the stiff chamber poles and the fluid modes far above the band
+        residualised, then balanced truncation with DC matching, to the
+        smallest order that still meets the bound against the exact model
+        (17 states on the canonical car; no pole faster than 20 x the band
+        edge; cond(A) 1.4e7 -> 246).  With ``actuators`` the actuator
+        channels are checked against the exact model too.
 
     Returns
     -------
@@ -267,6 +298,24 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
     if not isinstance(actuators, bool):
         raise ParameterError("actuators", actuators, "must be True or False")
     road_input_block(road)   # validates the form
+    if not isinstance(reduce, bool):
+        raise ParameterError("reduce", reduce, "must be True or False")
+    if reduce:
+        from .reduce import reduce_for
+        full = lti(v, branches, segments, name, (lo, hi), actuators=actuators)
+        small = reduce_for(v, full, (lo, hi), name=name)
+        if actuators:
+            _check_actuators(v, small, (lo, hi))
+        if road == "heights":
+            return small
+        return control.interconnect([small, road_input_block(road)],
+                                    inplist=list(ROAD_FORMS[road]) + (
+                                        list(ACTUATOR_INPUTS) if actuators else []),
+                                    outlist=small.output_labels,
+                                    inputs=list(ROAD_FORMS[road]) + (
+                                        list(ACTUATOR_INPUTS) if actuators else []),
+                                    outputs=small.output_labels, name=name,
+                                    check_unused=False)
     signals = {"actuators": actuators, "road": road}
     auto = branches is None and segments is None
     if not auto:

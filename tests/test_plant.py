@@ -109,3 +109,21 @@ def test_bad_plant_options_are_parameter_errors(car):
         hisride.lti(car, road="bogus")
     with pytest.raises(hisride.ParameterError, match="actuators"):
         hisride.lti(car, actuators="yes")
+
+
+def test_reduced_plant_with_actuators_meets_the_bound(car):
+    """lti(car, reduce=True, actuators=True): a small model, no pole above 20x the
+    band edge, within 1 % / 1 deg of the exact model on the road and on the
+    actuator channels."""
+    from hisride.accuracy import accuracy
+    red = hisride.lti(car, reduce=True, actuators=True)
+    assert red.input_labels == ["xi_l", "xi_r", "xidot_l", "xidot_r", "u_l", "u_r"]
+    assert red.nstates <= 20 < hisride.lti(car).nstates
+    assert np.abs(control.poles(red)).max() <= 20 * 2 * np.pi * 20.0
+    assert accuracy(car, (0.0, 20.0), sys=red).within()
+    got = _g(red, ["y_wl", "y_wr", "y", "theta"], ["u_l", "u_r"])
+    exact = np.linalg.solve(dynamic_stiffness(car, 2j * np.pi * FREQS_HZ),
+                            strut_rows(car.body.half_spacing).T[None])
+    assert np.max(np.abs(got - exact) / np.abs(exact).max(axis=0)) < 0.01
+    with pytest.raises(hisride.ParameterError, match="reduce"):
+        hisride.lti(car, reduce="yes")
