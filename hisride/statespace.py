@@ -449,6 +449,9 @@ def freqresp(sys: control.StateSpace, omega) -> np.ndarray:
     -------
     ndarray of complex, shape (n_omega, n_outputs, n_inputs)
     """
+    if sys.dt not in (0, None):   # 1 / (j omega - lambda) is the continuous resolvent
+        raise ParameterError("sys", sys.name, "must be a continuous-time system (dt = 0); "
+                             "use control.frequency_response for a sampled one")
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     a, b, c, d = (np.asarray(x) for x in (sys.A, sys.B, sys.C, sys.D))
     lam, vec = np.linalg.eig(a)

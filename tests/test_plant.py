@@ -127,3 +127,9 @@ def test_reduced_plant_with_actuators_meets_the_bound(car):
     assert np.max(np.abs(got - exact) / np.abs(exact).max(axis=0)) < 0.01
     with pytest.raises(hisride.ParameterError, match="reduce"):
         hisride.lti(car, reduce="yes")
+
+
+def test_freqresp_refuses_a_sampled_system(car):
+    sysd = control.sample_system(hisride.lti(car, reduce=True), 1e-3, method="tustin")
+    with pytest.raises(hisride.ParameterError, match="continuous"):
+        freqresp(sysd, [1.0])
