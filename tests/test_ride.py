@@ -66,7 +66,14 @@ def test_road_spectra_units_and_conventions():
     f = np.array([0.5, 2.0, 8.0])
     np.testing.assert_allclose(temporal_psd(ROAD, f, 20.0), 50e-8 * (f / 20.0) ** -2.5 / 20.0)
     sm = spectral_matrix(ROAD, f, 20.0, 1.5)
-    assert sm.shape == (3, 2, 2) and np.allclose(sm, np.swapaxes(sm, 1, 2))
+    assert sm.shape == (3, 2, 2)
+    # equal direct spectra; the cross-spectrum is G gamma at kappa = f / V (not f)
+    g = temporal_psd(ROAD, f, 20.0)
+    np.testing.assert_allclose(sm[:, [0, 1], [0, 1]], np.column_stack([g, g]), rtol=1e-12)
+    np.testing.assert_allclose(sm[:, 0, 1], g * coherence(f / 20.0, 1.5, 1.25), rtol=1e-12)
+    np.testing.assert_allclose(sm[:, 1, 0], sm[:, 0, 1], rtol=1e-12)
+    # a spectral matrix is positive semi-definite: 0 < gamma < 1 strictly here
+    assert np.all(np.linalg.eigvalsh(sm) > 0)
     two = Road(sided="two")
     np.testing.assert_allclose(two.spatial_psd(f), 2 * ROAD.spatial_psd(f))
     c = Road.iso8608("C")
@@ -79,6 +86,28 @@ def test_road_spectra_units_and_conventions():
         Road(w=0.3)
     with pytest.raises(hisride.ParameterError, match="speed"):
         temporal_psd(ROAD, f, -1.0)
+
+
+@pytest.mark.parametrize("n_zeros,message", [(1, "relative degree < 2"), (2, "strictly proper")])
+def test_road_block_refuses_filters_of_relative_degree_below_2(monkeypatch, n_zeros, message):
+    """road_filters itself never returns such filters (n_poles - n_zeros >= 2 is
+    a ParameterError), so hand-made ones are slipped in: relative degree 1 is
+    strictly proper (the heights have no feedthrough) but the road velocity
+    s F(s) would need one, C B != 0; relative degree 0 is refused already by
+    RoadFilter.ss."""
+    import hisride.road as road
+    good = road_filters(ROAD, 1.5)[0]
+    bad = road.RoadFilter(good.gain, np.array([3.0, 30.0])[:n_zeros], np.array([1.0, 10.0]),
+                          good.band, 0.0)
+    monkeypatch.setattr(road, "road_filters", lambda *a, **k: (good, bad))
+    with pytest.raises(ModelError, match=message):
+        road.road_block(ROAD, 1.5, 10.0)
+    # two poles, no zero: relative degree 2 passes, and xidot is s times xi
+    fine = road.RoadFilter(good.gain, np.zeros(0), np.array([1.0, 10.0]), good.band, 0.0)
+    monkeypatch.setattr(road, "road_filters", lambda *a, **k: (good, fine))
+    blk = road.road_block(ROAD, 1.5, 10.0)
+    g = freqresp(blk, [2.0])[0]
+    np.testing.assert_allclose(g[2:], 2j * g[:2], rtol=1e-9)
 
 
 def test_shaping_filters_fit_and_are_minimum_phase():
@@ -233,6 +262,33 @@ def test_rms_h2_refuses_infinite_variance():
         rms_h2(improper)
 
 
+@pytest.mark.parametrize("band", [(0.0, 20.0), (0.0, math.inf)])
+def test_rms_h2_refuses_a_gramian_that_is_not_positive_semi_definite(band):
+    """Two systems that pass the stability test but whose band Gramian is no
+    variance.  A numerically marginal pole, s = -1e-300: the true Gramian
+    1 / (2e-300) is finite, but scipy's Lyapunov solver perturbs the
+    near-singular equation and returns a negative number (without the check
+    rms_h2 reports an RMS of 0 instead of 7e149; should a solver ever get it
+    right, that right answer is accepted).  And an output row of 1e200 on a
+    Gramian of 1/2: C P C^T overflows to inf, deterministically."""
+    import warnings
+    marginal = control.ss([[-1e-300]], [[1.0]], [[1.0]], [[0.0]], outputs=["y"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)   # scipy's "perturbing the coefficients"
+        try:
+            rms = rms_h2(marginal, band)["y"]
+        except ModelError as err:
+            assert "not positive semi-definite" in str(err)
+        else:   # nearly all of the variance is below 1e-290 Hz: band = full band
+            assert rms == pytest.approx(math.sqrt(0.5e300), rel=1e-6)
+    huge = control.ss([[-1.0]], [[1.0]], [[1e200]], [[0.0]], outputs=["y"])
+    with pytest.raises(ModelError, match="not positive semi-definite"):
+        rms_h2(huge, band)
+    # the same systems, scaled to sane numbers, pass: sigma^2 = c^2 b^2 / (2 |a|) full band
+    assert rms_h2(control.ss([[-2.0]], [[1.0]], [[3.0]], [[0.0]], outputs=["y"]),
+                  (0.0, math.inf))["y"] == pytest.approx(3 / 2, rel=1e-12)
+
+
 def test_bad_band_and_method(car):
     with pytest.raises(hisride.ParameterError, match="band_hz"):
         rms_quadrature(car, ROAD, 10.0, band_hz=(5.0, 5.0))
@@ -242,31 +298,126 @@ def test_bad_band_and_method(car):
 
 # --- time domain -----------------------------------------------------------
 
-def test_time_domain_simulation_agrees_within_statistical_tolerance(car):
-    """A seeded 60 s Gaussian road at 400 Hz through control.forced_response.
-    Each line of the synthesised spectrum carries an exponentially distributed
-    power, so the record's mean square has the standard deviation
-    sqrt(sum_k E_k^2), E_k = S_R(f_k) df: the bound is 4 of those plus 1 % for
-    the LTI model and the first-order hold."""
+def test_time_domain_simulation_is_the_response_to_its_own_road(car):
+    """A seeded 60 s Gaussian road at 400 Hz through control.forced_response,
+    all eight outputs, left and right.
+
+    Instead of the ensemble (whose mean square a 60 s record only pins to
+    4 sigma = 17-46 %: few lines fall in each resonance, and 4x the record
+    would only halve that), the record is compared with the response to the
+    road it was actually given: the FFT lines X of both tracks' heights.
+
+    1. Against the LTI model it simulates, line by line: forced_response holds
+       the input linearly between samples, so a line at f reaches the
+       strictly proper part as lines at f + m fs weighted sinc^2((f + m fs)/fs)
+       (images |m| <= 3 kept; the rest are < 1e-7 of the output) and the
+       feedthrough D exactly; the periodic steady state has no transient
+       (e^-78 after one period).  Tolerance 1e-5 of the largest line.
+    2. Against the exact model, the mean squares: 1 %.  The LTI model is
+       within 1 % per FRF entry and the hold lowers a line's power by
+       1 - sinc^4(f/fs) (at most 3.3 %, at 20 Hz); these outputs carry little
+       power near 20 Hz (measured: <= 0.4 %).
+    3. Simulation.welch band powers against Welch of the exact response to
+       the same lines: 2 %, for the reasons of 2 (measured <= 0.6 %)."""
+    from hisride.iso2631 import weighting
+    from hisride.ride import weighted_vehicle
+    from hisride.vehicle import OUTPUTS, output_frf
     duration, fs, speed = 60.0, 400.0, 10.0
     sim = simulate(car, ROAD, speed, duration, fs, np.random.default_rng(2026))
-    df = 1 / duration
-    f = np.arange(1, int(20 / df) + 1) * df
-    psd = response_psd(car, ROAD, speed, f)
+    n = sim.t.size
+    assert set(sim.outputs) == set(RMS_KEYS)
+    x = np.fft.rfft(sim.xi, axis=1)
+    f_all = np.fft.rfftfreq(n, 1 / fs)
+    k = np.where((f_all > 0) & (f_all <= 20.0 + 1e-9))[0]    # the synthesised lines
+    f = f_all[k]
+    assert np.all(np.abs(np.delete(x, k, axis=1)) <= 1e-12 * np.abs(x).max())
+    y = {name: np.fft.rfft(sig) for name, sig in sim.outputs.items()}
+
+    # 1. the LTI system, first-order hold and its images included
+    sysw = weighted_vehicle(car)
+    u = np.vstack([x[:, k], 2j * np.pi * f * x[:, k]])    # xi_l, xi_r, xidot_l, xidot_r
+    d = np.asarray(sysw.D)
+    pred = d @ u
+    for m in range(-3, 4):
+        g = freqresp(sysw, 2 * np.pi * (f + m * fs)) - d
+        pred = pred + np.einsum("nij,jn->in", g, u) * np.sinc((f + m * fs) / fs) ** 2
+    for i, name in enumerate(sysw.output_labels):
+        line = y[name][k]
+        np.testing.assert_allclose(line, pred[i], rtol=0, atol=1e-5 * np.abs(line).max(),
+                                   err_msg=name)
+        assert np.all(np.abs(np.delete(y[name], k)) <= 1e-9 * np.abs(line).max()), name
+
+    # 2. the exact model on the same lines
+    h = output_frf(car, f)
+    exact = {name: np.einsum("nj,jn->n", h[:, i], x[:, k]) for i, name in enumerate(OUTPUTS)}
+    exact["bounce_acc_wk"] = exact["bounce_acc"] * weighting("Wk")(2j * np.pi * f)
+    exact["roll_acc_we"] = exact["roll_acc"] * weighting("We")(2j * np.pi * f)
     rms = sim.rms()
-    for k in ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "deflection_left"):
-        e = psd[k] * df
-        expected, sigma = e.sum(), math.sqrt(np.sum(e ** 2))
-        assert abs(rms[k] ** 2 - expected) <= 4 * sigma + 0.01 * expected, k
-    # Welch PSDs: band powers in three bands, same statistics per band
+    for name in RMS_KEYS:
+        ms = 2 / n ** 2 * np.sum(np.abs(exact[name]) ** 2)   # one-sided lines, none at 0 or fs/2
+        assert rms[name] ** 2 == pytest.approx(ms, rel=0.01), name
+
+    # 3. Simulation.welch: band powers against the same estimator applied to the
+    # exact model's response to the same lines (the estimator's own scatter,
+    # up to 20 % on a 60 s record, is common to both and cancels)
+    from scipy import signal
     fw, pw = sim.welch(nperseg=8192)
-    for lo, hi in ((0.5, 2.0), (2.0, 6.0), (6.0, 12.0)):
-        sel = (fw >= lo) & (fw < hi)
-        line = (f >= lo) & (f < hi)
-        for k in ("bounce_acc_wk", "tyre_force_left"):
-            e = psd[k][line] * df
-            est = np.sum(pw[k][sel]) * (fw[1] - fw[0])
-            assert abs(est - e.sum()) <= 4 * math.sqrt(np.sum(e ** 2)) + 0.05 * e.sum(), (k, lo)
+    for name in ("bounce_acc_wk", "tyre_force_left", "tyre_force_right", "deflection_right"):
+        spec = np.zeros(f_all.size, complex)
+        spec[k] = exact[name]
+        fr, pr = signal.welch(np.fft.irfft(spec, n), fs=fs, nperseg=8192)
+        np.testing.assert_array_equal(fw, fr)
+        for lo, hi in ((0.5, 2.0), (2.0, 6.0), (6.0, 12.0)):
+            bins = (fw >= lo) & (fw < hi)
+            assert pw[name][bins].sum() == pytest.approx(pr[bins].sum(), rel=0.02), (name, lo)
+
+
+def test_both_synthesised_tracks_have_the_road_spectra_and_coherence():
+    """A 20,000 s two-track record (Welch, Hann, 4096 points = 0.0122 Hz bins,
+    ~490 segments) in octave bands from 0.25 to 16 Hz, against the model:
+    each track's power G(f) df, the co-spectrum G gamma df (gamma from
+    hisride.road.coherence at kappa = f / V), no quadrature spectrum.
+
+    The record is a sum of lines f_k = k / T with independent Gaussian
+    in-phase and anti-phase parts of powers E_s = G (1 + gamma)/2 df and
+    E_a = G (1 - gamma)/2 df (exponentially distributed), so a band's
+    direct power has the standard deviation sqrt(sum (E_s + E_a)^2), its
+    co-power (= P_s - P_a per line) sqrt(sum E_s^2 + E_a^2) and its
+    quadrature power sqrt(sum 2 E_s E_a).  Bound: 4.5 of those (over 100
+    seeds the largest of these 24 z-scores was 3.8, their mean |bias| 0.2).
+    Relative to the band power that is 7 % in the lowest band, 1.3 % in the
+    highest; the co-spectrum to <= 2 % of the direct power."""
+    from scipy import signal
+    from hisride.road import profiles
+    speed, track, duration, fs = 10.0, 1.5, 20_000.0, 50.0
+    t, xi, xidot = profiles(ROAD, track, speed, duration, fs, np.random.default_rng(8608))
+    fw, p_l = signal.welch(xi[0], fs=fs, nperseg=4096)
+    _, p_r = signal.welch(xi[1], fs=fs, nperseg=4096)
+    _, c_lr = signal.csd(xi[0], xi[1], fs=fs, nperseg=4096)
+    dfw, df = fw[1] - fw[0], 1 / duration
+    f = np.arange(1, int(fs / 2 / df)) * df
+    g = temporal_psd(ROAD, f, speed) * df
+    gam = coherence(f / speed, track, ROAD.w)
+    e_s, e_a = g * (1 + gam) / 2, g * (1 - gam) / 2
+    for lo, hi in ((0.25, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 4.0), (4.0, 8.0), (8.0, 16.0)):
+        bins = (fw >= lo) & (fw < hi)
+        lines = (f >= fw[bins][0] - dfw / 2) & (f < fw[bins][-1] + dfw / 2)   # the bins' span
+        direct, cross = g[lines].sum(), (g * gam)[lines].sum()
+        sd_direct = math.sqrt(np.sum(g[lines] ** 2))
+        sd_cross = math.sqrt(np.sum(e_s[lines] ** 2 + e_a[lines] ** 2))
+        sd_quad = math.sqrt(np.sum(2 * e_s[lines] * e_a[lines]))
+        for side, p in (("left", p_l), ("right", p_r)):
+            assert abs(p[bins].sum() * dfw - direct) <= 4.5 * sd_direct, (side, lo)
+        assert abs(c_lr[bins].real.sum() * dfw - cross) <= 4.5 * sd_cross, lo
+        assert abs(c_lr[bins].imag.sum() * dfw) <= 4.5 * sd_quad, lo
+        # the band coherence the record carries, read back: co-power / direct power
+        est = c_lr[bins].real.sum() / math.sqrt(p_l[bins].sum() * p_r[bins].sum())
+        assert est == pytest.approx(cross / direct, abs=4.5 * (sd_cross + sd_direct) / direct), lo
+    # the rates are the time derivatives of the heights, track by track: on the
+    # record's lines, FFT(xidot) = j 2 pi f FFT(xi) (a periodic trigonometric sum)
+    spec, rate = np.fft.rfft(xi, axis=1), np.fft.rfft(xidot, axis=1)
+    jw = 2j * np.pi * np.fft.rfftfreq(t.size, 1 / fs)
+    np.testing.assert_allclose(rate, jw * spec, rtol=0, atol=1e-9 * np.abs(rate).max())
 
 
 def test_profiles_need_a_generator():
