@@ -72,11 +72,78 @@ def test_output_frf_definitions(car):
     assert OUTPUTS[4] == "deflection_left"
 
 
-def test_static_outputs_vanish_and_tyre_force_balances(car):
+def test_static_road_moves_the_car_rigidly(car):
+    """A static lift or tilt of the road: no tyre force change, no deflection
+    (h @ [1, 1] and h @ [1, -1]); the body accelerations go as s^2 times the
+    static body motion, 1/2 m/m bounce and +-1/(2b) rad/m roll per tyre, at
+    f = 1e-3 Hz to (f / f_bounce)^2 ~ 1e-6 (rtol 1e-4)."""
     h = output_frf(car, [0.0])[0]
-    np.testing.assert_allclose(h[[0, 1]], 0, atol=1e-12)
-    # A static common lift: no tyre force change, no deflection.
-    np.testing.assert_allclose(h @ [1, 1], 0, atol=1e-6)
+    for road in ([1, 1], [1, -1]):
+        np.testing.assert_allclose(h[2:] @ road, 0, atol=1e-6)
+    f = 1e-3
+    h = output_frf(car, [f])[0]
+    s2 = (2j * np.pi * f) ** 2
+    b = car.body.half_spacing
+    np.testing.assert_allclose(h[0] / s2, [0.5, 0.5], rtol=1e-4)
+    np.testing.assert_allclose(h[1] / s2, [0.5 / b, -0.5 / b], rtol=1e-4)
+
+
+@pytest.mark.parametrize("variant", ["canonical", "asymmetric"])
+def test_tyre_forces_carry_the_inertia_of_the_whole_car(car, variant):
+    """Newton for the whole car, at every frequency: the dynamic tyre forces are
+    the only external forces (the struts, springs, dampers and the HIS are
+    internal), so F_l + F_r = s^2 (m_ul y_wl + m_ur y_wr + m_s y); and, with
+    the wheels moving vertically under struts at +-b, the body's moment
+    I s^2 theta = b (F_strut_l - F_strut_r) gives
+    F_l - F_r = s^2 (m_ul y_wl - m_ur y_wr + I theta / b).  Exact identities:
+    rtol 1e-9 of the largest tyre force."""
+    v = car if variant == "canonical" else asymmetric(car)
+    s = 2j * np.pi * F
+    t, h = hisride.frf(v, F), output_frf(v, F)
+    ml, mr, ms, inertia = (v.left.unsprung_mass, v.right.unsprung_mass, v.body.mass,
+                           v.body.roll_inertia)
+    s2 = s[:, None] ** 2
+    total = s2 * (ml * t[:, 0] + mr * t[:, 1] + ms * t[:, 2])
+    moment = s2 * (ml * t[:, 0] - mr * t[:, 1] + inertia * t[:, 3] / v.body.half_spacing)
+    scale = np.abs(h[:, 2:4]).max()
+    np.testing.assert_allclose(h[:, 2] + h[:, 3], total, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(h[:, 2] - h[:, 3], moment, rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("his", [True, False])
+def test_static_roll_moment_and_lift_force_on_the_body(car, his):
+    """A static moment M (or vertical force P) on the body of the symmetric car:
+    in roll each side is the strut (spring k_s plus the HIS, whose two
+    circuits stiffen a strut by (A_p + A_a)^2 / C in roll and A_rod^2 / C in
+    bounce, C the circuit's total capacitance) in series with the tyre k_t,
+    at lever arm b:  theta = M (1/(k_s + k_h) + 1/k_t) / (2 b^2),  y_w = +-M / (2 b k_t);
+    in bounce  y = P (1/(k_s + k_hb) + 1/k_t) / 2,  y_w = P / (2 k_t).
+    Closed forms of D(0) Y = load: rtol 1e-10."""
+    v = car if his else car.conventional(20e3, 1500.0)
+    d0 = dynamic_stiffness(v, [0.0])[0].real
+    b, ks, kt = v.body.half_spacing, v.left.spring_stiffness, v.left.tyre_stiffness
+    if his:
+        h = v.hydraulics
+        cyl, beta = h.cylinder_left, h.fluid.bulk_modulus
+        # C of circuit A (left lower - right upper): gas, oil in both pipes and chambers
+        elements = h.circuits[0].elements
+        cap = sum(e.accumulator.capacitance for e in elements if isinstance(e, hisride.Branch)) \
+            + sum(e.volume for e in elements if isinstance(e, hisride.Pipe)) / beta \
+            + (cyl.volume("lower") + h.cylinder_right.volume("upper")) / beta
+        k_roll, k_bounce = (cyl.area_lower + cyl.area_upper) ** 2 / cap, cyl.area_rod ** 2 / cap
+    else:
+        k_roll = k_bounce = 0.0
+    moment, force = 800.0, 1500.0
+    y = np.linalg.solve(d0, [0, 0, 0, moment])
+    theta = moment * (1 / (ks + k_roll) + 1 / kt) / (2 * b ** 2)
+    wheel = moment / (2 * b * kt)
+    np.testing.assert_allclose(y, [wheel, -wheel, 0, theta], rtol=1e-10, atol=1e-12 * theta)
+    y = np.linalg.solve(d0, [0, 0, force, 0])
+    lift = force * (1 / (ks + k_bounce) + 1 / kt) / 2
+    np.testing.assert_allclose(y, [force / (2 * kt), force / (2 * kt), lift, 0],
+                               rtol=1e-10, atol=1e-12 * lift)
+    if his:  # the HIS matters here: it nearly triples the strut's roll stiffness
+        assert k_roll > 1.5 * ks and k_bounce < 0.1 * ks
 
 
 def test_high_frequency_wheel_decoupling(car):
