@@ -1,0 +1,130 @@
+"""Control design on the half-car: skyhook/groundhook/damper laws, the H2 (h2syn)
+and Riccati (lqr + lqe) designs, and closed_loop_rms on the exact and LTI models."""
+import math
+
+import control
+import numpy as np
+import pytest
+
+import hisride
+from hisride import controllers as hc
+from hisride.ride import RMS_KEYS
+
+SPEED = 20.0
+
+
+@pytest.fixture(scope="module")
+def plant(car):
+    return hisride.lti(car, actuators=True)
+
+
+@pytest.fixture(scope="module")
+def road():
+    return hisride.Road()
+
+
+@pytest.fixture(scope="module")
+def designs(car, road, plant):
+    gp = hc.design_plant(car, road, SPEED, sys=plant)
+    return {m: hc.h2_design(car, road, SPEED, method=m, sys=plant, plant=gp)
+            for m in ("h2syn", "lqg")}
+
+
+@pytest.fixture(scope="module")
+def passive(car, road, plant):
+    return hc.closed_loop_rms(car, hc.zero_controller(), road, [SPEED], sys=plant).values[SPEED]
+
+
+def test_zero_controller_is_the_passive_car(car, road, plant, passive):
+    q = hisride.rms_quadrature(car, road, SPEED)
+    for k in RMS_KEYS:
+        assert passive[k] == pytest.approx(q[k], rel=1e-6)
+    h = hc.closed_loop_rms(car, hc.zero_controller(), road, [SPEED], method="h2",
+                           sys=plant).values[SPEED]
+    ref = hisride.rms_h2(hisride.ride_system(car, road, SPEED), (0, 20))
+    for k in RMS_KEYS:
+        assert h[k] == pytest.approx(ref[k], rel=0.01)
+    assert passive["force_left"] == 0 and passive["power_left"] == 0
+
+
+def test_skyhook_reduces_bounce_and_agrees_exact_vs_lti(car, road, plant, passive):
+    k = hc.skyhook(2000.0)
+    ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
+    lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
+    assert ex["bounce_acc_wk"] < 0.9 * passive["bounce_acc_wk"]
+    for key in RMS_KEYS + hc.ACTUATOR_KEYS:
+        assert lt[key] == pytest.approx(ex[key], rel=0.02), key
+
+
+def test_passive_damper_law_absorbs_power(car, road, plant):
+    for k in (hc.damper(1500.0), hc.groundhook(1000.0)):
+        r = hc.closed_loop_rms(car, k, road, [10.0, SPEED], sys=plant)
+        for s in r.speeds:
+            assert r.values[s]["power_left"] <= 0 and r.values[s]["power_right"] <= 0
+    # the damper's power is exactly -c E[edot^2]: check against the h2 evaluation
+    lt = hc.closed_loop_rms(car, hc.damper(1500.0), road, [SPEED], method="h2", sys=plant)
+    ex = hc.closed_loop_rms(car, hc.damper(1500.0), road, [SPEED], sys=plant)
+    assert lt.values[SPEED]["power_left"] == pytest.approx(ex.values[SPEED]["power_left"],
+                                                           rel=0.01)
+
+
+def test_h2syn_and_riccati_agree_and_stabilise(designs):
+    a, b = designs["h2syn"], designs["lqg"]
+    assert a.stable and b.stable
+    assert abs(a.cost / b.cost - 1) < 0.02
+    # same controller: frequency responses agree over the band
+    w = 2 * np.pi * np.array([0.5, 1.0, 2.0, 5.0, 10.0])
+    ka = control.frequency_response(a.controller, w).complex
+    kb = control.frequency_response(b.controller, w).complex
+    assert np.max(np.abs(ka - kb)) < 1e-3 * np.max(np.abs(kb))
+
+
+def test_h2_design_meets_ride_targets_on_the_exact_model(car, road, plant, designs, passive):
+    r = hc.closed_loop_rms(car, designs["h2syn"].controller, road, [SPEED], sys=plant)
+    v = r.values[SPEED]
+    assert v["bounce_acc_wk"] <= 0.75 * passive["bounce_acc_wk"]
+    assert v["roll_acc_we"] <= 0.75 * passive["roll_acc_we"]
+    assert v["force_left"] < 300 and v["force_right"] < 300
+    assert np.all(r.poles.real < 0)
+    assert set(r.as_dict()["speeds"]["20"]) == set(RMS_KEYS + hc.ACTUATOR_KEYS)
+
+
+def test_h2_design_exact_vs_lti_ride_signals(car, road, plant, designs):
+    k = designs["lqg"].controller
+    ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
+    lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
+    for key in ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
+                "bounce_acc", "roll_acc"):
+        assert lt[key] == pytest.approx(ex[key], rel=0.02), key
+
+
+@pytest.mark.xfail(strict=True, reason="the H2 controllers keep a large gain below 0.002 Hz "
+                   "(the lowest road the design and the LTI evaluation model): the exact "
+                   "quadrature from 0 Hz finds ~40 % more strut travel and force")
+def test_h2_design_exact_vs_lti_travel_and_force(car, road, plant, designs):
+    k = designs["lqg"].controller
+    ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
+    lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
+    for key in ("deflection_left", "force_left"):
+        assert lt[key] == pytest.approx(ex[key], rel=0.02), key
+
+
+def test_clipped_optimal_dissipates(car, road, plant, designs):
+    rng = np.random.default_rng(7)
+    sim = hc.simulate_clipped(car, designs["lqg"], road, SPEED, 10.0, 400.0, rng, sys=plant)
+    u, e = sim.outputs["u_l"], sim.outputs["edot_l"]
+    assert np.all(u * e <= 1e-9 * np.max(np.abs(u * e)))
+    assert sim.rms()["power_left"] <= 0
+    assert all(math.isfinite(x) for x in sim.rms().values())
+
+
+def test_errors(car, road):
+    with pytest.raises(hisride.ParameterError):
+        hc.skyhook(-1.0)
+    with pytest.raises(hisride.ParameterError):
+        hc.closed_loop_rms(car, control.ss([], [], [], np.eye(2), inputs=["p_left_lower", "e_r"],
+                                           outputs=["u_l", "u_r"]), road, [SPEED])
+    with pytest.raises(hisride.ModelError):   # positive velocity feedback: unstable
+        hc.closed_loop_rms(car, control.ss([], [], [], 2e5 * np.eye(2),
+                                           inputs=["ydot_bl", "ydot_br"],
+                                           outputs=["u_l", "u_r"]), road, [SPEED])
