@@ -195,18 +195,94 @@ def test_freqresp_equals_python_control(car):
     np.testing.assert_allclose(ours, ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max())
 
 
-def test_frf_method_ss_has_the_exact_layout(car):
+@pytest.mark.parametrize("variant", ["canonical", "asymmetric"])
+def test_frf_method_ss_has_the_exact_layout(variants, variant):
+    """Entry by entry (DOF or output x road input) the ss FRFs are the exact ones
+    within the model's 1 % bound: a swapped input, DOF or output would be off by
+    far more (theta and the cross terms change sign between the inputs)."""
+    car = variants[variant]
     f = np.linspace(0, 20, 101)
     t_ss, t_ex = hisride.frf(car, f, method="ss"), hisride.frf(car, f)
     assert t_ss.shape == t_ex.shape == (101, 4, 2)
     h_ss, h_ex = hisride.output_frf(car, f, method="ss"), hisride.output_frf(car, f)
-    assert h_ss.shape == h_ex.shape
-    mag, _ = entry_errors(h_ss, h_ex)
-    assert mag.max() < 0.01
-    # the tyre force needs the road-velocity input: without it the error is large
+    assert h_ss.shape == h_ex.shape == (101, 6, 2)
+    for ss, ex in ((t_ss, t_ex), (h_ss, h_ex)):
+        mag, phase = entry_errors(ss, ex)
+        assert mag.max() < 0.01 and phase.max() < 1.0
+        swapped, _ = entry_errors(ss[:, :, ::-1], ex)
+        assert swapped.max() > 0.5
+
+
+def test_tyre_force_needs_the_road_velocity_input(car):
+    """lti_frf adds j omega times the xidot inputs: the tyre force's c_t xidot
+    term.  Without it the tyre forces miss by c_t omega / |k_t + j c_t omega|
+    (4 % at 20 Hz: c_t = 100 N s/m, k_t = 150 kN/m), far outside the 1 % bound,
+    while the other outputs, which xidot does not reach, are unchanged."""
+    from hisride.vehicle import DOFS, OUTPUTS
     sys = hisride.lti(car)
+    f = np.linspace(0, 20, 101)
     t, h = lti_frf(car, f, sys)
-    np.testing.assert_allclose(h, h_ss)
+    rows = [sys.output_labels.index(n) for n in list(DOFS) + list(OUTPUTS)]
+    heights_only = freqresp(sys, 2 * np.pi * f)[:, rows][:, :, :2]
+    h_ex = hisride.output_frf(car, f)
+    tyre = [OUTPUTS.index("tyre_force_left"), OUTPUTS.index("tyre_force_right")]
+    others = [i for i in range(len(OUTPUTS)) if i not in tyre]
+    mag, _ = entry_errors(heights_only[:, 4:], h_ex)
+    assert mag[tyre[0], 0] > 0.03 and mag[tyre[1], 1] > 0.03   # each tyre on its own track
+    assert entry_errors(h, h_ex)[0][tyre].max() < 0.01
+    np.testing.assert_allclose(heights_only[:, 4:][:, others], h[:, others], rtol=1e-12,
+                               atol=1e-12 * np.abs(h[:, others]).max())
+    np.testing.assert_allclose(heights_only[:, :4], t, rtol=1e-12, atol=1e-14)
+
+
+def test_static_roll_moment_on_the_lti_body(car):
+    """A static moment M on the body of the LTI model (an extra input on the
+    theta-rate state, M / I): x = -A^-1 B M.  The rational circuits keep the
+    exact static limit (every volume, the volume invariant), so the result is
+    the exact model's D(0)^-1 [0, 0, 0, M] (tests/test_vehicle.py checks that
+    against its closed form) to 1e-9, and the chamber pressures are
+    p_A = -(A_p + A_a) e_l / C, p_B = -p_A: the volume a roll of the struts
+    draws from each circuit over its capacitance."""
+    from hisride.hydraulics.network import total_capacitance
+    from hisride.vehicle import dynamic_stiffness
+    sys = hisride.lti(car)
+    a, c = np.asarray(sys.A), np.asarray(sys.C)
+    load = np.zeros(a.shape[0])
+    load[sys.state_labels.index("mech_theta_rate")] = 1 / car.body.roll_inertia
+    moment = 800.0
+    y = dict(zip(sys.output_labels, c @ np.linalg.solve(a, -load * moment)))
+    exact = np.linalg.solve(dynamic_stiffness(car, [0.0])[0].real, [0, 0, 0, moment])
+    got = [y[d] for d in ("y_wl", "y_wr", "y", "theta")]
+    np.testing.assert_allclose(got, exact, rtol=1e-9, atol=1e-9 * exact[3])
+    h = car.hydraulics
+    cyl, b = h.cylinder_left, car.body.half_spacing
+    e_l = y["y"] + b * y["theta"] - y["y_wl"]
+    p_a = -(cyl.area_lower + cyl.area_upper) * e_l / total_capacitance(h.circuits[0], h)
+    for name, p in (("p_left_lower", p_a), ("p_right_upper", p_a),
+                    ("p_right_lower", -p_a), ("p_left_upper", -p_a)):
+        assert y[name] == pytest.approx(p, rel=1e-9), name
+
+
+@pytest.mark.xfail(strict=True, raises=hisride.ParameterError,
+                   reason="hisride.hydraulics.rational.circuit_network refuses a circuit whose "
+                          "ports share a node ('must separate the two ports by a valve or a "
+                          "pipe'), though its network is well posed: with the check bypassed "
+                          "the block matches the exact model to 3e-16")
+def test_ports_joined_only_through_an_accumulator_branch(car):
+    """Two chambers on one manifold with an accumulator behind a valve, no valve
+    or pipe between them: the exact model has a finite volume stiffness
+    s / (s (C_0 + C_1) + Y_branch) [[1, 1], [1, 1]], and the lumped network is
+    one node with both ports on it.  Every element is lumped (no pipes), so the
+    rational model should be the exact one: rtol 1e-9."""
+    h = car.hydraulics
+    branch = h.circuits[0].elements[2]
+    circuits = tuple(dataclasses.replace(c, elements=(branch,)) for c in h.circuits)
+    v = dataclasses.replace(car, name="manifold",
+                            hydraulics=dataclasses.replace(h, circuits=circuits))
+    f = np.linspace(0.0, 20.0, 41)
+    exact = hisride.frf(v, f)
+    np.testing.assert_allclose(lti_frf(v, f, assemble(v))[0], exact, rtol=1e-9,
+                               atol=1e-12 * np.abs(exact).max())
 
 
 def test_time_simulation_agrees_with_the_exact_frf(car):
