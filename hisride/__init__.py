@@ -37,6 +37,8 @@ from .modes import lti_modes
 from .road import Road
 from .ride import RMS_KEYS, response_psd, rms_h2, rms_quadrature, rms_table, ride_system, simulate
 from .iso2631 import weighting
+from . import controllers
+from .controllers import ClosedLoopRMS, closed_loop_rms
 
 __all__ = [
     "__version__", "HisrideError", "ParameterError", "ConvergenceError", "ModelError",
@@ -46,6 +48,6 @@ __all__ = [
     "frf", "output_frf", "OUTPUTS", "lti", "ROAD_INPUTS", "lti_modes",
     "AccuracyWarning", "LtiOrder", "lti_order", "reduction",
     "Road", "RMS_KEYS", "response_psd", "rms_quadrature", "rms_h2", "rms_table", "ride_system",
-    "simulate", "weighting",
+    "simulate", "weighting", "controllers", "ClosedLoopRMS", "closed_loop_rms",
     "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "equivalents", "fleet",
 ]

@@ -168,7 +168,12 @@ def test_vehicle_write_and_show(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("script", ["paper_figures.py", "h2_rms.py", "bode_comparison.py",
-                                    "design_sweep.py"])
+                                    "design_sweep.py", pytest.param(
+                                        "active_suspension.py", marks=[pytest.mark.slow,
+                                        pytest.mark.skipif(not os.environ.get("HISRIDE_SLOW"),
+                                                           reason="40 s; HISRIDE_SLOW=1 runs "
+                                                                  "it (tests/test_controllers.py "
+                                                                  "covers the designs)")])])
 def test_examples_run_headless(script, tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg")
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / script), str(tmp_path / "out")],
