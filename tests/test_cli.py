@@ -61,11 +61,23 @@ def test_frf_table(capsys):
     assert code == 0 and "theta" in out
 
 
-def test_vehicle_file_option(capsys, car, tmp_path):
+def test_vehicle_file_option(capsys, car, fleet, tmp_path):
+    """The file's car is the one analysed: doubling the body's roll inertia in the
+    file lowers the roll mode by about 1/sqrt(2) (body-dominated; 2 % for the
+    wheels' share) and leaves bounce alone (symmetric car: bounce and roll
+    decouple), exactly as the library computes for that car."""
+    import dataclasses
     import hisride
-    path = hisride.save_vehicle(car.conventional(20e3, 1500.0, name="c"), tmp_path / "c.toml")
+    heavy = dataclasses.replace(car, name="heavy-roll", body=dataclasses.replace(
+        car.body, roll_inertia=2 * car.body.roll_inertia))
+    path = hisride.save_vehicle(heavy, tmp_path / "heavy.toml")
     code, out, _ = run(capsys, "modes", "--json", "--vehicle", str(path))
-    assert code == 0 and "his" in json.loads(out)
+    assert code == 0
+    his = json.loads(out)["his"]
+    expected = hisride.exact_modes(heavy)
+    assert his["roll"]["f_hz"] == pytest.approx(expected.roll.f_hz, rel=1e-9)
+    assert his["roll"]["f_hz"] == pytest.approx(fleet.modes.roll.f_hz / np.sqrt(2), rel=0.02)
+    assert his["bounce"]["f_hz"] == pytest.approx(fleet.modes.bounce.f_hz, rel=1e-9)
 
 
 @pytest.mark.parametrize("argv", [
