@@ -395,6 +395,11 @@ def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.nd
         If A is not Hurwitz (the H2 norm would be infinite).
     """
     lo, hi = check_band(band_hz)
+    a, b = np.asarray(a), np.asarray(b)
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))) or \
+            not np.all(np.isfinite(b @ b.T)):
+        raise ModelError("the system matrices are not finite (or B B^T overflows): "
+                         "no Gramian")
     lam, vec = np.linalg.eig(a)
     if np.max(lam.real) >= 0:
         raise ModelError(f"system is not asymptotically stable (max Re(pole) = "

@@ -70,3 +70,12 @@ def test_long_values_are_cut_in_error_messages(car):
     with pytest.raises(hisride.ParameterError) as err:
         hisride.rms_table({"his": car}, hisride.Road(), list(range(1000)) + [1e300])
     assert len(str(err.value)) < 300
+
+
+def test_band_gramian_refuses_non_finite_matrices():
+    from hisride.ride import band_gramian
+    a = -np.eye(2)
+    with pytest.raises(hisride.ModelError, match="not finite"):
+        band_gramian(a, np.full((2, 1), 1e160), (0.0, 20.0))
+    with pytest.raises(hisride.ModelError, match="not finite"):
+        band_gramian(np.array([[np.nan, 0], [0, -1.0]]), np.ones((2, 1)), (0.0, 20.0))

@@ -263,11 +263,6 @@ def test_static_roll_moment_on_the_lti_body(car):
         assert y[name] == pytest.approx(p, rel=1e-9), name
 
 
-@pytest.mark.xfail(strict=True, raises=hisride.ParameterError,
-                   reason="hisride.hydraulics.rational.circuit_network refuses a circuit whose "
-                          "ports share a node ('must separate the two ports by a valve or a "
-                          "pipe'), though its network is well posed: with the check bypassed "
-                          "the block matches the exact model to 3e-16")
 def test_ports_joined_only_through_an_accumulator_branch(car):
     """Two chambers on one manifold with an accumulator behind a valve, no valve
     or pipe between them: the exact model has a finite volume stiffness

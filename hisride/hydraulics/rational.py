@@ -298,10 +298,9 @@ def circuit_network(circuit: Circuit, hyd: Hydraulics, branches: int = DEFAULT_B
     start = net.node(float(cch[0]))
     path = _circuit_path(_circuit_index(circuit, hyd)) if orders else ""
     end, pending = net.walk(circuit.elements, start, hyd.fluid, branches, segments, path, orders)
+    # Both ports may share one node (a circuit whose main line is only a branch:
+    # two chambers on one manifold); the network matrices handle that.
     last = net.attach(end, pending, float(cch[1]))
-    if last == start:
-        raise ParameterError("circuit.elements", circuit.name,
-                             "must separate the two ports by a valve or a pipe")
     net.ports = [start, last]
     return net
 
