@@ -396,8 +396,9 @@ def band_gramian(a: np.ndarray, b: np.ndarray, band_hz=(0.0, math.inf)) -> np.nd
     """
     lo, hi = check_band(band_hz)
     a, b = np.asarray(a), np.asarray(b)
-    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))) or \
-            not np.all(np.isfinite(b @ b.T)):
+    with np.errstate(over="ignore"):   # an overflow is what this checks for
+        bbt_finite = np.all(np.isfinite(b @ b.T))
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and bbt_finite):
         raise ModelError("the system matrices are not finite (or B B^T overflows): "
                          "no Gramian")
     lam, vec = np.linalg.eig(a)
