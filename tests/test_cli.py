@@ -103,12 +103,6 @@ def test_malformed_vehicle_file(capsys, tmp_path):
     assert code == 2 and err.count("\n") == 1
 
 
-def test_report_writes_the_frf_figure(capsys, tmp_path):
-    code, out, _ = run(capsys, "report", "--out", str(tmp_path / "r"))
-    assert code == 0
-    assert (tmp_path / "r" / "figure2_frf.png").stat().st_size > 10_000
-
-
 def test_python_dash_m(tmp_path):
     import subprocess
     import sys

@@ -27,6 +27,10 @@ def report_dir(tmp_path_factory):
     return out
 
 
+def test_report_writes_the_frf_figure(report_dir):
+    assert (report_dir / "figure2_frf.png").stat().st_size > 10_000
+
+
 def test_report_writes_every_file(report_dir):
     assert {p.name for p in report_dir.iterdir()} == EXPECTED | {MARKER}
     marker = json.loads((report_dir / MARKER).read_text())
