@@ -159,17 +159,53 @@ def _check_controller(k) -> control.StateSpace:
 class H2Weights:
     """Weights of the H2 cost (dimensionless; each signal relative to the passive car).
 
-    J = E[ sum_i (q_i z_i / z_i,passive)^2 + rho^2 sum_j (u_j / u_ref)^2 ]
+    J = E[ sum_i (q_i z_i / z_i,passive)^2
+           + sum_j (q_qs (W_qs e_j) / e_j,passive)^2 + rho^2 sum_j (u_j / u_ref)^2 ]
 
     over the regulated signals z = (bounce_acc_wk, roll_acc_we, tyre forces,
     strut extensions), each normalised by the passive car's RMS at the
-    design speed (full band), so the weights are relative importances.
+    design speed (full band), so the weights are relative importances, plus
+    the quasi-static strut travel W_qs(s) e_j, with the first-order low-pass
+
+        W_qs(s) = w_c / (s + w_c),   w_c = 2 pi travel_corner_hz,
+
+    normalised by the passive car's (full-band) RMS extension.
+
+    Why the quasi-static travel weight.  The road keeps rising below the
+    ride band (displacement PSD ~ f^-2.5 on the paper's road: hills and
+    grades, with content below 0.002 Hz at 20 m/s), and a car must follow
+    it there: the strut stroke is finite (centimetres, not the metres of a
+    long wave) and a real active suspension sits on a levelling loop that
+    keeps the mean ride height.  The flat travel weight alone does not say
+    so, because the design's road filters (fitted down to
+    :data:`EVAL_FIT_BAND`, 0.002 Hz at 20 m/s) carry little power there;
+    the optimum then puts a negative static spring across the struts
+    (u_l = 32.8 e_l + 23.4 e_r kN/m on the canonical car: -56 kN/m per strut
+    in bounce against the passive 16.6 kN/m) and holds the body up by its
+    integrated velocity, i.e. by its ABSOLUTE height (a controller pole at
+    -5e-6 rad/s), so it fights the long waves: on the exact road its strut
+    travel is 17.1 mm and its force 289 N RMS, 66 % and 61 % above what the
+    LTI model (whose road stops at the fit band) predicts.  Weighting
+    W_qs e, large below w_c and negligible in the ride band (|W_qs| = 0.05
+    at 1 Hz for the default 0.05 Hz corner, where Wk has already rolled
+    off), makes the optimal loop let the body ride the long waves: the
+    static extension gain becomes a positive spring (+4.6 kN/m per strut in
+    bounce) and the velocity gain a sky damper, so the body follows the road
+    at DC and nothing depends on the road below the fit band: the exact and
+    the LTI models agree within 0.6 % on every key at 10-30 m/s, at a
+    slightly smaller ride benefit.  ``travel_quasistatic=0`` gives the old
+    design.
 
     Attributes
     ----------
     bounce, roll, tyre, travel : float
         q of the Wk-weighted bounce and We-weighted roll accelerations, of
         each dynamic tyre force and of each strut extension.
+    travel_quasistatic : float
+        q_qs of each low-passed extension W_qs e_j (0: no such term).
+    travel_corner_hz : float
+        Corner of W_qs [Hz] (> 0): 0.05 Hz, a 400 m wave at 20 m/s, below the
+        body modes (~1 Hz) and the band edge of Wk (0.4 Hz).
     force : float
         rho, the actuator force penalty, relative to ``force_ref``.
     force_ref : float
@@ -191,9 +227,13 @@ class H2Weights:
     force_ref: float = 300.0
     noise_extension: float = 1e-4
     noise_velocity: float = 1e-3
+    travel_quasistatic: float = 3.0
+    travel_corner_hz: float = 0.05
 
     def __post_init__(self):
-        for name in ("bounce", "roll", "tyre", "travel"):
+        if _gain(self.travel_corner_hz, "H2Weights.travel_corner_hz", "Hz") == 0:
+            raise ParameterError("H2Weights.travel_corner_hz", self.travel_corner_hz, "must be > 0")
+        for name in ("bounce", "roll", "tyre", "travel", "travel_quasistatic"):
             _gain(getattr(self, name), f"H2Weights.{name}", "-")
         for name in ("force", "force_ref", "noise_extension", "noise_velocity"):
             if _gain(getattr(self, name), f"H2Weights.{name}", "-") == 0:
@@ -205,6 +245,8 @@ class H2Weights:
 #: Regulated signals of the design, in order.
 _REGULATED = ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
               "e_l", "e_r")
+#: Low-passed strut extensions W_qs(s) e_l, W_qs(s) e_r (quasi-static travel).
+_QUASISTATIC = ("e_l_qs", "e_r_qs")
 
 
 @dataclass(frozen=True)
@@ -216,14 +258,16 @@ class DesignPlant:
         w_in, w_anti --> [road] --xi, xidot--> [vehicle] --bounce_acc--> [Wk] --+
         n_<y> (sensor noise) ------------------+      ^  --roll_acc----> [We] --+--> [q/z_ref] --> z_*
                                                |      |  --tyre forces, e ------+
+                                               |      |  --e --> [W_qs] --------+    (z_e_l_qs, z_e_r_qs)
                                  m_<y> <--(+)--+-- y  +-- u_l, u_r --> [rho/u_ref] ---------> z_u_l, z_u_r
 
     Attributes
     ----------
     system : control.StateSpace
         Inputs ``w_in, w_anti`` (road white noise), ``n_<y>`` (sensor
-        noise), ``u_l, u_r``; outputs ``z_<signal>`` (regulated) then
-        ``m_<y>`` (measured).  States are those of the interconnection,
+        noise), ``u_l, u_r``; outputs ``z_<signal>`` (regulated, with
+        ``z_e_l_qs, z_e_r_qs`` for the quasi-static travel when its weight is
+        > 0, then ``z_u_l, z_u_r``) then ``m_<y>`` (measured).  States are those of the interconnection,
         each scaled by its open-loop RMS (x = T x_s, T = diag(sqrt P_ii),
         A P + P A^T + B_w B_w^T = 0), which leaves every norm unchanged and
         is what lets the Riccati solvers reach the optimum (unscaled,
@@ -297,11 +341,22 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
     passive = {k: float(math.sqrt(c0[i] @ p0 @ c0[i])) for i, k in enumerate(_REGULATED)}
     q = (weights.bounce, weights.roll, weights.tyre, weights.tyre, weights.travel,
          weights.travel)
-    z_names = [f"z_{k}" for k in _REGULATED] + [f"z_{u}" for u in ACTUATOR_INPUTS]
-    gains = np.diag([qi / passive[k] for qi, k in zip(q, _REGULATED)]
-                    + [weights.force / weights.force_ref] * 2)
-    regulated = control.ss(np.zeros((0, 0)), np.zeros((0, 8)), np.zeros((8, 0)), gains,
-                           inputs=list(_REGULATED) + list(ACTUATOR_INPUTS), outputs=z_names,
+    reg_in = list(_REGULATED)
+    g_list = [qi / passive[k] for qi, k in zip(q, _REGULATED)]
+    blocks = []
+    if weights.travel_quasistatic > 0:
+        # first-order low-pass of each extension: the quasi-static travel
+        wc = 2 * np.pi * weights.travel_corner_hz
+        blocks.append(control.ss(-wc * np.eye(2), wc * np.eye(2), np.eye(2), np.zeros((2, 2)),
+                                 inputs=["e_l", "e_r"], outputs=list(_QUASISTATIC),
+                                 name="travel_quasistatic"))
+        reg_in += list(_QUASISTATIC)
+        g_list += [weights.travel_quasistatic / passive[k] for k in ("e_l", "e_r")]
+    z_names = [f"z_{k}" for k in reg_in] + [f"z_{u}" for u in ACTUATOR_INPUTS]
+    gains = np.diag(g_list + [weights.force / weights.force_ref] * 2)
+    n_reg = len(z_names)
+    regulated = control.ss(np.zeros((0, 0)), np.zeros((0, n_reg)), np.zeros((n_reg, 0)), gains,
+                           inputs=reg_in + list(ACTUATOR_INPUTS), outputs=z_names,
                            name="regulated")
     noise = [weights.noise_extension if n in ("e_l", "e_r", "deflection_left",
                                               "deflection_right", "y_wl", "y_wr", "y", "theta")
@@ -314,7 +369,7 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
     w_names = ["w_in", "w_anti"] + [f"n_{m}" for m in meas]
     inputs = w_names + list(ACTUATOR_INPUTS)
     outputs = z_names + [f"m_{m}" for m in meas]
-    g = control.interconnect([rb, plant, wk, we, regulated, sensors], inplist=inputs,
+    g = control.interconnect([rb, plant, wk, we, *blocks, regulated, sensors], inplist=inputs,
                              outlist=outputs, inputs=inputs, outputs=outputs,
                              name=safe_name(f"design_{v.name}_{speed:g}"), check_unused=False)
     a, b, c, d = (np.asarray(m) for m in (g.A, g.B, g.C, g.D))
@@ -424,7 +479,10 @@ def h2_design(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights = 
 
     * ``method="h2syn"``: ``control.h2syn`` (slycot SB10HD).
     * ``method="lqg"``: the separation principle with two Riccati equations,
-      ``control.lqr(A, B2, C1^T C1, D12^T D12, C1^T D12)`` for the state
+      ``control.lqr(A, B2, C1^T C1, D12^T D12, C1^T D12)`` (the cross term
+      is zero for this plant, whose z rows weight either signals or forces,
+      so it is left out: SB02MD instead of SG02AD, which flags the
+      70-state plant as badly scaled for some weights) for the state
       gain K_x and ``control.lqe(A, B1, C2, I, D21 D21^T)`` for the Kalman
       gain L (the road noise enters through B1 only and the sensor noise
       through D21 only, so B1 D21^T = 0), giving
@@ -468,7 +526,11 @@ def h2_design(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights = 
             k = control.h2syn(plant.system, plant.n_y, plant.n_u)
             ak, bk, ck, dk = (np.asarray(m) for m in (k.A, k.B, k.C, k.D))
         else:
-            kx, _, _ = control.lqr(a, b2, c1.T @ c1, d12.T @ d12, c1.T @ d12)
+            cross = c1.T @ d12
+            if np.any(cross):
+                kx, _, _ = control.lqr(a, b2, c1.T @ c1, d12.T @ d12, cross)
+            else:   # the standard Riccati equation (SB02MD): better conditioned than SG02AD
+                kx, _, _ = control.lqr(a, b2, c1.T @ c1, d12.T @ d12)
             ell, _, _ = control.lqe(a, b1, c2, np.eye(b1.shape[1]), d21 @ d21.T)
             kx, ell = np.asarray(kx), np.asarray(ell)
             ak, bk, ck = a - b2 @ kx - ell @ c2, ell, -kx

@@ -89,24 +89,41 @@ def test_h2_design_meets_ride_targets_on_the_exact_model(car, road, plant, desig
     assert set(r.as_dict()["speeds"]["20"]) == set(RMS_KEYS + hc.ACTUATOR_KEYS)
 
 
-def test_h2_design_exact_vs_lti_ride_signals(car, road, plant, designs):
-    k = designs["lqg"].controller
-    ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
-    lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
-    for key in ("bounce_acc_wk", "roll_acc_we", "tyre_force_left", "tyre_force_right",
-                "bounce_acc", "roll_acc"):
-        assert lt[key] == pytest.approx(ex[key], rel=0.02), key
+def test_h2_design_exact_vs_lti_every_key(car, road, plant, designs):
+    # the quasi-static travel weight lets the body follow the long waves, so
+    # the road below the fit band (where the exact and LTI roads differ) no
+    # longer matters: every key agrees, power included (~9 W, of the order of
+    # RMS(u) RMS(edot), so a relative tolerance is meaningful)
+    for m in ("h2syn", "lqg"):
+        k = designs[m].controller
+        ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
+        lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
+        for key in RMS_KEYS + hc.ACTUATOR_KEYS:
+            assert lt[key] == pytest.approx(ex[key], rel=0.02), (m, key)
+        assert ex["power_left"] > 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="the H2 controllers keep a large gain below 0.002 Hz "
-                   "(the lowest road the design and the LTI evaluation model): the exact "
-                   "quadrature from 0 Hz finds ~40 % more strut travel and force")
-def test_h2_design_exact_vs_lti_travel_and_force(car, road, plant, designs):
+def test_h2_design_has_no_absolute_position_action(designs, plant):
+    # at DC the extensions see a restoring spring (u = K e pulls the strut
+    # together in bounce) and the velocities a finite sky damper
     k = designs["lqg"].controller
+    a, b, c, d = (np.asarray(m) for m in (k.A, k.B, k.C, k.D))
+    k0 = d - c @ np.linalg.solve(a, b)
+    ie = [list(k.input_labels).index(n) for n in ("e_l", "e_r")]
+    bounce_spring = k0[0, ie].sum()            # N/m per strut, e_l = e_r
+    assert -2e4 < bounce_spring < 0
+    assert np.all(np.isfinite(k0)) and np.max(np.abs(k0)) < 1e5
+
+
+def test_without_quasistatic_weight_the_design_fights_long_waves(car, road, plant):
+    # the old design (flat travel weight only): a negative static spring, and
+    # the exact road below the fit band adds > 40 % strut travel
+    w = hc.H2Weights(travel_quasistatic=0.0)
+    k = hc.h2_design(car, road, SPEED, w, method="lqg", sys=plant).controller
     ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
     lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
-    for key in ("deflection_left", "force_left"):
-        assert lt[key] == pytest.approx(ex[key], rel=0.02), key
+    assert ex["deflection_left"] > 1.4 * lt["deflection_left"]
+    assert ex["force_left"] > 1.4 * lt["force_left"]
 
 
 def test_clipped_optimal_dissipates(car, road, plant, designs):
@@ -121,6 +138,10 @@ def test_clipped_optimal_dissipates(car, road, plant, designs):
 def test_errors(car, road):
     with pytest.raises(hisride.ParameterError):
         hc.skyhook(-1.0)
+    with pytest.raises(hisride.ParameterError):
+        hc.H2Weights(travel_corner_hz=0.0)
+    with pytest.raises(hisride.ParameterError):
+        hc.H2Weights(travel_quasistatic=-1.0)
     with pytest.raises(hisride.ParameterError):
         hc.closed_loop_rms(car, control.ss([], [], [], np.eye(2), inputs=["p_left_lower", "e_r"],
                                            outputs=["u_l", "u_r"]), road, [SPEED])
