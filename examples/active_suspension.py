@@ -5,8 +5,13 @@
 Designs skyhook, groundhook, the H2 active suspension by control.h2syn and by
 control.lqr + control.lqe, and the clipped-optimal semi-active law; prints the
 ride table at 20 m/s on the paper's road (exact-model quadrature and LTI H2
-for the linear laws, simulation for the clipped one) and writes
-active_suspension.png (weighted bounce PSD) to out_dir (default a temp dir).
+for the linear laws, simulation for the clipped one), how far apart the
+exact and LTI evaluations are on every key, and writes active_suspension.png
+(weighted bounce PSD) to out_dir (default a temp dir).  The H2 design uses the
+default hisride.controllers.H2Weights, whose quasi-static strut-travel weight
+(low-pass at 0.05 Hz) makes the body follow the road's long waves; pass
+H2Weights(travel_quasistatic=0) to see the old design fight them (exact
+travel and force ~60 % above the LTI model's).
 """
 import sys
 import tempfile
@@ -58,6 +63,14 @@ def main(out_dir=None):
     for name, s in (("clipped LQG", sim), ("LQG (sim)", lin)):
         v = s.rms()
         print(f"{name:<16} {'simulated':<10} " + " ".join(f"{v[key]:15.4g}" for key in KEYS))
+    print("\nexact vs LTI, largest relative difference over every key (power: relative "
+          "to max(|P|, 1 W)):")
+    for name in laws:
+        ex, lt = rows[(name, "quadrature")], rows[(name, "h2")]
+        worst = max((abs(lt[key] - ex[key]) / max(abs(ex[key]), 1.0 if key.startswith("power")
+                                                   else 1e-300), key)
+                    for key in ex if ex[key] != 0 or lt[key] != 0)
+        print(f"  {name:<16} {worst[0]:.2%} ({worst[1]})")
     base = rows[("passive", "quadrature")]
     print("\nrelative to passive (exact model):")
     for name in laws:
