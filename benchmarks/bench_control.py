@@ -1,7 +1,9 @@
 """Benchmark: closed_loop_rms for 3 speeds (skyhook and the H2 design, both
 methods) beside control.h2syn and control.lqr on the same generalised plant.
 
-Goal (issue 9): closed_loop_rms for 3 speeds in at most 50 ms.  Prints JSON.
+Goal (issue 9): closed_loop_rms for 3 speeds in at most 50 ms.  Prints JSON,
+with the largest exact-vs-LTI relative gap of each law over every key and speed
+(power relative to max(|P|, 1 W)).
 """
 import json
 import sys
@@ -33,6 +35,12 @@ def main():
             t = median_time(lambda: hc.closed_loop_rms(car, k, road, speeds, method=method,
                                                        sys=plant), repeat=3, warmup=1)
             out[f"closed_loop_rms_{name}_{method}_ms"] = 1e3 * t
+        ex, lt = (hc.closed_loop_rms(car, k, road, speeds, method=m, sys=plant).values
+                  for m in ("quadrature", "h2"))
+        out[f"{name}_exact_vs_lti_max_rel"] = max(
+            abs(lt[s][key] - ex[s][key]) / max(abs(ex[s][key]), 1.0 if key.startswith("power")
+                                               else 1e-300)
+            for s in speeds for key in ex[s])
     print(json.dumps(out, indent=2))
 
 
