@@ -42,6 +42,7 @@ import io
 import json
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -158,16 +159,29 @@ def mutated_line(copy_root: Path, desc: dict, operator_args=None) -> str:
 
 def matches(desc: dict, entry: dict, copy_root: Path) -> bool:
     """Whether a described mutant is the one an entry (equivalent or previous
-    survivor) names: same module, operator, source line, column and mutated line."""
-    if not (desc["module"] == entry["module"] and desc["operator"] == entry["operator"]
-            and desc["source"] == entry["source"].strip()
-            and ("col" not in entry or int(entry["col"]) == desc["col"])):
+    survivor) names: same module, operator, source line, column and mutated
+    line.  An equivalents entry may instead give ``operator_prefix``,
+    ``source_regex`` and ``mutation_regex`` (a class of mutants, e.g. an
+    operator inside a type annotation); ``module`` may then be omitted."""
+    if "module" in entry and desc["module"] != entry["module"]:
         return False
-    if "mutation" not in entry:
+    if "operator" in entry and desc["operator"] != entry["operator"]:
+        return False
+    if "operator_prefix" in entry and not desc["operator"].startswith(entry["operator_prefix"]):
+        return False
+    if "source" in entry and desc["source"] != entry["source"].strip():
+        return False
+    if "source_regex" in entry and not re.search(entry["source_regex"], desc["source"]):
+        return False
+    if "col" in entry and int(entry["col"]) != desc["col"]:
+        return False
+    if "mutation" not in entry and "mutation_regex" not in entry:
         return True
     if "mutation" not in desc:
         desc["mutation"] = mutated_line(copy_root, desc)
-    return entry["mutation"].strip() == desc["mutation"]
+    if "mutation" in entry and entry["mutation"].strip() != desc["mutation"]:
+        return False
+    return "mutation_regex" not in entry or bool(re.search(entry["mutation_regex"], desc["mutation"]))
 
 
 def run_group(name, group, common, items_keep, copy_root: Path, args, log) -> dict:
