@@ -1,6 +1,7 @@
 """Control design on the half-car: skyhook/groundhook/damper laws, the H2 (h2syn)
 and Riccati (lqr + lqe) designs, and closed_loop_rms on the exact and LTI models."""
 import math
+import os
 
 import control
 import numpy as np
@@ -103,25 +104,45 @@ def test_h2_design_exact_vs_lti_every_key(car, road, plant, designs):
         assert ex["power_left"] > 1.0
 
 
-def test_h2_design_has_no_absolute_position_action(designs, plant):
-    # at DC the extensions see a restoring spring (u = K e pulls the strut
-    # together in bounce) and the velocities a finite sky damper
-    k = designs["lqg"].controller
+def _bounce_spring(k):
+    """Static gain of u_l on e_l = e_r [N/m per strut] (< 0: restoring)."""
     a, b, c, d = (np.asarray(m) for m in (k.A, k.B, k.C, k.D))
     k0 = d - c @ np.linalg.solve(a, b)
     ie = [list(k.input_labels).index(n) for n in ("e_l", "e_r")]
-    bounce_spring = k0[0, ie].sum()            # N/m per strut, e_l = e_r
-    assert -2e4 < bounce_spring < 0
+    return k0[0, ie].sum(), k0
+
+
+def test_h2_design_has_no_absolute_position_action(designs):
+    # at DC the extensions see a restoring spring (u = K e pulls the strut
+    # together in bounce) and the velocities a finite sky damper
+    spring, k0 = _bounce_spring(designs["lqg"].controller)
+    assert -2e4 < spring < 0
     assert np.all(np.isfinite(k0)) and np.max(np.abs(k0)) < 1e5
 
 
-def test_without_quasistatic_weight_the_design_fights_long_waves(car, road, plant):
-    # the old design (flat travel weight only): a negative static spring, and
-    # the exact road below the fit band adds > 40 % strut travel
+@pytest.fixture(scope="module")
+def flat_travel_design(car, road, plant):
+    """The old design: the flat travel weight only."""
     w = hc.H2Weights(travel_quasistatic=0.0)
-    k = hc.h2_design(car, road, SPEED, w, method="lqg", sys=plant).controller
-    ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
-    lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
+    return hc.h2_design(car, road, SPEED, w, method="lqg", sys=plant).controller
+
+
+def test_without_quasistatic_weight_the_design_has_a_negative_spring(car, flat_travel_design):
+    # u = K e pushes the struts apart at DC, more than the passive springs
+    # hold them (16.6 kN/m per strut in bounce): only the absolute-height
+    # feedback through the body velocities holds the body up
+    spring, _ = _bounce_spring(flat_travel_design)
+    assert spring > 4e4
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("HISRIDE_SLOW"), reason="~6 s; HISRIDE_SLOW=1 runs it")
+def test_without_quasistatic_weight_the_design_fights_long_waves(car, road, plant,
+                                                                 flat_travel_design):
+    # the exact road below the fit band adds > 40 % strut travel and force
+    ex = hc.closed_loop_rms(car, flat_travel_design, road, [SPEED], sys=plant).values[SPEED]
+    lt = hc.closed_loop_rms(car, flat_travel_design, road, [SPEED], method="h2",
+                            sys=plant).values[SPEED]
     assert ex["deflection_left"] > 1.4 * lt["deflection_left"]
     assert ex["force_left"] > 1.4 * lt["force_left"]
 
