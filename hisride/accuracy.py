@@ -78,9 +78,7 @@ def entry_errors(approx: np.ndarray, exact: np.ndarray,
 
 
 def _band_grid(band_hz, n_freq: int) -> np.ndarray:
-    lo, hi = check_band(band_hz)
-    if not np.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite for an FRF comparison")
+    lo, hi = check_band(band_hz, finite="for an FRF comparison")
     if isinstance(n_freq, bool) or not isinstance(n_freq, (int, np.integer)) or n_freq < 2:
         raise ParameterError("n_freq", n_freq, "must be an integer >= 2")
     return np.linspace(lo, hi, int(n_freq))

@@ -53,7 +53,7 @@ from .iso2631 import weighting_abs, weighting_block
 from .mechanics import strut_rows
 from .params import Vehicle, safe_name
 from .ride import RMS_KEYS, adaptive_quad, band_gramian, check_road, check_speeds
-from .road import Road, check_speed, fit_band_for, profiles, road_block, spectral_matrix
+from .road import Road, check_speed, profiles, road_block, spectral_matrix
 from .statespace import ACTUATOR_INPUTS, ROAD_INPUTS, freqresp, lti
 from .vehicle import (OUTPUTS, check_band, check_vehicle, dynamic_stiffness, outputs_from_frf,
                       road_forcing)
@@ -799,9 +799,7 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
     k = _check_controller(controller)
     check_road(road)
     speeds = check_speeds(speeds)
-    lo, hi = check_band(band_hz)
-    if not math.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite")
+    lo, hi = check_band(band_hz, finite="(the band of the quadrature)")
     if method not in ("quadrature", "h2"):
         raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
     plant = lti(v, actuators=True, band_hz=(lo, hi)) if sys is None else _check_plant(sys)
@@ -923,7 +921,7 @@ def simulate_clipped(v: Vehicle, design: ActiveDesign, road: Road, speed: float,
     a, _, b2, _, c2, _, _, _, _ = design.plant.parts()
     kx, ell = design.state_gain, design.observer_gain
     ap, bp, cp, dp = (np.asarray(m) for m in (car.A, car.B, car.C, car.D))
-    n_p, n_o, n_y = ap.shape[0], a.shape[0], len(meas)
+    n_p, n_o = ap.shape[0], a.shape[0]
     iy = [outs.index(m) for m in meas]
     cy, dy = cp[iy], dp[iy]
     if np.any(dy[:, 4:] != 0):

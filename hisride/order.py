@@ -67,8 +67,9 @@ from .hydraulics.rational import (DEFAULT_BRANCHES, DEFAULT_SEGMENTS, pipe_paths
                                   volume_stiffness)
 from .mechanics import DOFS, damping_matrix, mass_matrix, stiffness_matrix
 from .params import Vehicle
-from .statespace import _check_order, _check_vehicle
+from .statespace import _check_order
 from .vehicle import check_band, check_freqs_hz, outputs_from_frf, road_forcing
+from .vehicle import check_vehicle as _check_vehicle
 
 __all__ = ["AUTO_MAX_BRANCHES", "AUTO_MAX_SEGMENTS", "N_FREQ", "AccuracyWarning", "PipeOrder",
            "LtiOrder", "lti_order", "check_order", "rational_frf"]
@@ -275,11 +276,7 @@ class _Reference:
 
 
 def _band(band_hz) -> tuple[float, float]:
-    lo, hi = check_band(band_hz)
-    if not np.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite (the band the model is "
-                             "checked over)")
-    return lo, hi
+    return check_band(band_hz, finite="(the band the model is checked over)")
 
 
 def check_order(v: Vehicle, branches: int = DEFAULT_BRANCHES, segments: int = DEFAULT_SEGMENTS,

@@ -185,11 +185,7 @@ def _check_factor(value, name: str, low: float) -> float:
 
 
 def _band(band_hz) -> tuple[float, float]:
-    lo, hi = check_band(band_hz)
-    if not np.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite (the band the reduced "
-                             "model is accurate over)")
-    return lo, hi
+    return check_band(band_hz, finite="(the band the reduced model is accurate over)")
 
 
 # ----------------------------------------------------------- step 1: modes

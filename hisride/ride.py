@@ -206,10 +206,8 @@ def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
     """
     check_vehicle(v)
     check_road(road)
-    lo, hi = check_band(band_hz)
-    if not math.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite for quadrature "
-                                                 "(the full-band RMS needs the H2 method)")
+    lo, hi = check_band(band_hz, finite="for quadrature (the full-band RMS needs the H2 "
+                                        "method)")
     speed = check_speed(speed)
     _check_method(method, ("exact", "ss"))
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-12 <= rtol <= 0.1:

@@ -25,7 +25,7 @@ from .errors import ParameterError
 from .hydraulics.rational import DEFAULT_BRANCHES, DEFAULT_SEGMENTS, his_block
 from .mechanics import DOFS, MECH_OUTPUTS, mechanical_block
 from .params import Vehicle, safe_name
-from .vehicle import OUTPUTS, check_band, check_freqs_hz
+from .vehicle import OUTPUTS, check_band, check_freqs_hz, check_vehicle
 
 __all__ = ["ROAD_INPUTS", "ROAD_FORMS", "ACTUATOR_INPUTS", "SIGNALS", "MAX_BRANCHES",
            "MAX_SEGMENTS", "lti", "assemble", "vehicle_blocks", "road_input_block", "describe",
@@ -89,13 +89,6 @@ SIGNALS = {
 #: (:data:`hisride.order.AUTO_MAX_BRANCHES`, :data:`hisride.order.AUTO_MAX_SEGMENTS`).
 MAX_BRANCHES = 16
 MAX_SEGMENTS = 16
-
-
-def _check_vehicle(v) -> Vehicle:
-    if not isinstance(v, Vehicle):
-        raise ParameterError("v", v, "must be a hisride Vehicle (e.g. hisride.typical() "
-                             "or hisride.load_vehicle(path))")
-    return v
 
 
 def _check_order(branches, segments) -> tuple[int, int]:
@@ -289,12 +282,9 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
     >>> sys.nstates            # the canonical car meets the bound at 3 branches, 1 segment
     34
     """
-    v = _check_vehicle(v)
+    v = check_vehicle(v)
     name = _system_name(v, name)
-    lo, hi = check_band(band_hz)
-    if not np.isfinite(hi):
-        raise ParameterError("band_hz", band_hz, "must be finite (the band the model is "
-                             "checked over)")
+    lo, hi = check_band(band_hz, finite="(the band the model is checked over)")
     if not isinstance(actuators, bool):
         raise ParameterError("actuators", actuators, "must be True or False")
     road_input_block(road)   # validates the form
@@ -364,7 +354,7 @@ def assemble(v: Vehicle, branches: int = DEFAULT_BRANCHES, segments: int = DEFAU
     actuators, road
         As in :func:`lti`.
     """
-    v = _check_vehicle(v)
+    v = check_vehicle(v)
     name = _system_name(v, name)
     blocks = _blocks(v, *_check_order(branches, segments), orders)
     outputs = list(MECH_OUTPUTS) + [s for b in blocks[1:] for s in b.output_labels
@@ -419,7 +409,7 @@ def vehicle_blocks(v: Vehicle, branches: int | None = None, segments: int | None
     orders : mapping, optional
         Per-pipe orders with explicit ones, as in :func:`assemble`.
     """
-    v = _check_vehicle(v)
+    v = check_vehicle(v)
     if v.hydraulics is None:
         return _blocks(v, DEFAULT_BRANCHES, DEFAULT_SEGMENTS)
     if branches is None and segments is None and orders is None:

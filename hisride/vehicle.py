@@ -68,14 +68,17 @@ def check_freqs_hz(freqs_hz, name: str = "freqs_hz") -> np.ndarray:
     return f
 
 
-def check_band(band_hz, name: str = "band_hz") -> tuple[float, float]:
-    """Validate a frequency band (low, high) in Hz: 0 <= low < high (high may be inf)."""
+def check_band(band_hz, name: str = "band_hz", finite: str | None = None) -> tuple[float, float]:
+    """Validate a frequency band (low, high) in Hz: 0 <= low < high (high may be
+    inf unless ``finite`` gives the reason it must not be, e.g. "for quadrature")."""
     try:
         lo, hi = (float(x) for x in band_hz)
     except (TypeError, ValueError):
         raise ParameterError(name, band_hz, "must be two numbers (low, high) [Hz]") from None
     if not (0 <= lo < hi) or np.isnan(hi):
         raise ParameterError(name, band_hz, "must satisfy 0 <= low < high [Hz], e.g. 0,20")
+    if finite is not None and not np.isfinite(hi):
+        raise ParameterError(name, band_hz, f"must be finite {finite}")
     return lo, hi
 
 

@@ -129,7 +129,7 @@ def test_brackets_and_dots_in_strings_and_comments_are_not_structure():
     text = PRESET.replace('name = "typical"', f'name = "{deep[:MAX_NAME_LENGTH]}"  # {deep}')
     assert vehicle_from_toml(text).name == deep[:MAX_NAME_LENGTH]
     for value in (f'"""{deep}\n{deep}"""', f"'''{deep}\n'''", f"'{deep}'", f'"\\"{deep}"',
-                  f'"""a""""', f"'''a''''"):
+                  '"""a""""', "'''a''''"):
         with pytest.raises(hisride.ParameterError) as info:
             vehicle_from_toml(PRESET.replace("[left]\n", f"[left]\nnote = {value}\n"))
         assert info.value.field == "left.note", value

@@ -2,14 +2,11 @@
 surviving (issue 14).  Each test states a law, a limit, an identity or an
 independent method; none pins a matrix entry or restates the code.
 Keep this file fast: it runs against every mutant."""
-import dataclasses
-
 import numpy as np
 import pytest
 
 import hisride
 from hisride import road as rd
-from hisride.mechanics import damping_matrix, mass_matrix, stiffness_matrix
 from hisride.modes import roots
 from hisride.vehicle import dynamic_stiffness
 

@@ -64,7 +64,6 @@ EQUIVALENTS = Path(__file__).resolve().with_name("mutation_equivalents.toml")
 
 def _cosmic_ray():
     try:
-        import cosmic_ray  # noqa: F401
         from cosmic_ray.work_db import WorkDB, use_db
         from cosmic_ray.work_item import WorkerOutcome, WorkResult
     except ImportError:
