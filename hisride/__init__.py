@@ -1,9 +1,14 @@
-"""hisride: ride analysis of half-cars with hydraulically interconnected suspensions.
+"""hisride: ride and handling analysis of vehicles with hydraulically interconnected suspensions.
 
 The public API, re-exported here:
 
-* parameters: :class:`Vehicle` and its parts, :func:`typical`,
-  :func:`load_vehicle`, :func:`save_vehicle`;
+* parameters: :class:`Vehicle` (the roll-plane half-car) and its parts,
+  :func:`typical`, :func:`load_vehicle`, :func:`save_vehicle`; :class:`Car`
+  (any corners, anti-roll bars, hydraulic networks of any shape),
+  :func:`preset`, :func:`from_vehicle`;
+* full cars: :func:`exact_modes` and :func:`car_fleet` (equivalents),
+  :func:`stiffness` (bounce / pitch / roll / warp), :mod:`hisride.car.model`
+  (exact FRFs);
 * exact model: :func:`frf` (displacement FRFs, eq. 5), :func:`output_frf`
   (accelerations, tyre forces, deflections, eqs. 6-8);
 * modes: :func:`exact_modes`, :func:`equivalent`, :func:`fleet`;
@@ -39,6 +44,12 @@ from .ride import RMS_KEYS, response_psd, rms_h2, rms_quadrature, rms_table, rid
 from .iso2631 import weighting
 from . import controllers
 from .controllers import ClosedLoopRMS, closed_loop_rms
+from . import car
+from .car import (AntiRollBar, Car, CarBody, CarCorner, CarHydraulics, Edge, Network, Tap,
+                  from_vehicle)
+from .car.io import PRESETS, preset
+from .car.stiffness import stiffness
+from .modes.car_fleet import CarFleet, car_fleet
 
 __all__ = [
     "__version__", "HisrideError", "ParameterError", "ConvergenceError", "ModelError",
@@ -50,4 +61,6 @@ __all__ = [
     "Road", "RMS_KEYS", "response_psd", "rms_quadrature", "rms_h2", "rms_table", "ride_system",
     "simulate", "weighting", "controllers", "ClosedLoopRMS", "closed_loop_rms",
     "Mode", "Modes", "Equivalent", "Fleet", "exact_modes", "equivalent", "equivalents", "fleet",
+    "car", "Car", "CarBody", "CarCorner", "AntiRollBar", "CarHydraulics", "Network", "Edge",
+    "Tap", "from_vehicle", "PRESETS", "preset", "stiffness", "CarFleet", "car_fleet",
 ]

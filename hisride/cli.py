@@ -34,7 +34,8 @@ import numpy as np
 
 from . import __version__
 from .errors import HisrideError, ModelError, ParameterError
-from .io import load_vehicle, typical
+from .io import typical
+from .params import Vehicle
 from .mechanics import DOFS
 from .statespace import MAX_BRANCHES
 from .modes import fleet
@@ -93,10 +94,22 @@ def _freqs(text: str, name: str = "--freqs"):
     return freqs
 
 
-def _vehicle(args):
-    # An explicit --vehicle, even "", goes to load_vehicle (which refuses "",
+def _any_vehicle(args):
+    """The --vehicle file in either form: a half-car Vehicle or a corner-form Car."""
+    # An explicit --vehicle, even "", goes to the loader (which refuses "",
     # directories, FIFOs and devices); only an absent flag means the canonical car.
-    return typical() if args.vehicle is None else load_vehicle(args.vehicle)
+    from .car.io import load
+    return typical() if args.vehicle is None else load(args.vehicle)
+
+
+def _vehicle(args):
+    """The --vehicle file as a half-car; a corner-form file is refused in one line."""
+    v = _any_vehicle(args)
+    if not isinstance(v, Vehicle):
+        raise ParameterError("--vehicle", args.vehicle,
+                             f"is a corner-form car; '{args.command}' takes half-car files "
+                             "for now (full cars: modes, stiffness, vehicle)")
+    return v
 
 
 def _check_finite(obj, what: str = "result") -> None:
@@ -146,7 +159,34 @@ def _fleet(args, **kw):
     return fl
 
 
+def _car_modes(args, car) -> int:
+    from .modes.car_fleet import car_fleet
+    if args.method != "exact":
+        raise ParameterError("--method", args.method, "must be 'exact' for a corner-form car "
+                             "(its LTI model is not built yet)")
+    fl = car_fleet(car)
+    for name, why in fl.errors.items():
+        _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+    data = fl.as_dict()
+    _check_finite(data, "mode")
+    if args.json:
+        _dump(data)
+        return 0
+    print(f"{'vehicle':<22} {'mode':<12} {'f_n [Hz]':>9} {'zeta [-]':>9}")
+    for name, modes in [("his" if car.is_his else "car", fl.modes)] + \
+            [(n, e.modes) for n, e in fl.equivalents.items()]:
+        for m in modes:
+            print(f"{name:<22} {m.label:<12} {m.f_hz:9.4f} {m.zeta:9.4f}")
+    for n, e in fl.equivalents.items():
+        bars = "".join(f", bar {'-'.join(b.corners)} {b.stiffness:.1f} N/m" for b in e.bars)
+        print(f"{n}: k_e = {e.k:.1f} N/m, c_e = {e.c:.1f} N s/m per corner{bars}")
+    return 0
+
+
 def _cmd_modes(args) -> int:
+    v = _any_vehicle(args)
+    if not isinstance(v, Vehicle):
+        return _car_modes(args, v)
     fl = _fleet(args, method=args.method)
     data = fl.as_dict()
     _check_finite(data, "mode")
@@ -391,16 +431,74 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_stiffness(args) -> int:
+    from .car.stiffness import STIFFNESS_UNITS, stiffness
+    v = _any_vehicle(args)
+    if isinstance(v, Vehicle):
+        fl = _fleet(args)
+        cars = {"car": v, **{n: e.vehicle for n, e in fl.equivalents.items()}}
+    else:
+        from .modes.car_fleet import car_fleet
+        cars = {"car": v}
+        if v.is_his:
+            fl = car_fleet(v)
+            for name, why in fl.errors.items():
+                _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+            cars.update({n: e.car for n, e in fl.equivalents.items()})
+    data = {name: stiffness(car) for name, car in cars.items()}
+    _check_finite(data, "stiffness")
+    if args.json:
+        _dump(data)
+        return 0
+    keys = list(data["car"])
+    print(f"{'vehicle':<22} " + " ".join(f"{k + ' [' + STIFFNESS_UNITS[k] + ']':>20}"
+                                         for k in keys))
+    for name, row in data.items():
+        print(f"{name:<22} " + " ".join(f"{row[k]:20.6g}" for k in keys))
+    return 0
+
+
+def _write_file(text: str, path: str):
+    from .io import _write_text
+    return _write_text(text.encode("utf-8"), path)
+
+
 def _cmd_vehicle(args) -> int:
-    from .io import save_vehicle
+    from .car.io import PRESETS, preset_text
     from .summary import derived, derived_unit, parameter_rows
+    if args.list_presets:
+        for name, what in PRESETS.items():
+            print(f"{name:<24} {what}")
+        return 0
     if args.write is not None:
         if not args.write:
             raise ParameterError("--write", args.write, "must be a file name, e.g. my_car.toml")
-        path = save_vehicle(typical(), args.write)
-        print(f"wrote the canonical vehicle to {path}")
+        name = args.preset or "typical"
+        if name == "typical":
+            from .io import save_vehicle
+            path = save_vehicle(typical(), args.write)
+        else:
+            path = _write_file(preset_text(name), args.write)
+        print(f"wrote the {name} vehicle to {path}")
         return 0
-    v = load_vehicle(args.show)
+    if args.show is None:
+        raise ParameterError("--preset", args.preset, "needs --write FILE.toml")
+    from .car.io import load
+    v = load(args.show)
+    if not isinstance(v, Vehicle):
+        print(f"{args.show}: valid (corner form: {len(v.corners)} corners, DOFs "
+              f"{', '.join(v.dofs)})")
+        for c in v.corners:
+            print(f"  {c.name:<6} x = {c.x:g} m, y = {c.y:g} m, m_u = {c.unsprung_mass:g} kg, "
+                  f"k_t = {c.tyre_stiffness:g} N/m, k_s = {c.spring_stiffness:g} N/m, "
+                  f"c_s = {c.damper:g} N s/m")
+        for b in v.anti_roll_bars:
+            print(f"  anti-roll bar {'-'.join(b.corners)}: {b.stiffness:g} N/m")
+        if v.hydraulics is not None:
+            for net in v.hydraulics.circuits:
+                print(f"  circuit {net.name}: ports {', '.join(net.ports)}; "
+                      f"{len(net.edges)} edges, {len(net.taps)} accumulators")
+        return 0
     rows = parameter_rows(v)
     d = derived(v)
     _check_finite(d, "derived quantity")
@@ -489,10 +587,20 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp.set_defaults(func=_cmd_report)
 
-    sp = sub.add_parser("vehicle", help="write the canonical vehicle file, or check one")
+    sp = sub.add_parser("stiffness", help="bounce / pitch / roll / warp stiffness of the car "
+                                          "and its equivalents")
+    common(sp)
+    sp.set_defaults(func=_cmd_stiffness)
+
+    sp = sub.add_parser("vehicle", help="write a preset vehicle file, or check one")
     group = sp.add_mutually_exclusive_group(required=True)
-    group.add_argument("--write", metavar="FILE.toml", help="write the canonical car, commented")
+    group.add_argument("--write", metavar="FILE.toml",
+                       help="write a preset (default: the canonical car), commented")
     group.add_argument("--show", metavar="FILE.toml", help="validate and print a vehicle file")
+    group.add_argument("--list-presets", action="store_true", help="list the presets")
+    from .car.io import PRESETS
+    sp.add_argument("--preset", choices=list(PRESETS), default=None,
+                    help="the preset --write writes (default typical)")
     sp.set_defaults(func=_cmd_vehicle)
     return p
 

@@ -377,11 +377,13 @@ def load_vehicle(path) -> Vehicle:
     ----------
     path : str or path-like
         The file (layout in the module docstring): a regular file of at most
-        :data:`MAX_FILE_BYTES` bytes of UTF-8 text.
+        :data:`MAX_FILE_BYTES` bytes of UTF-8 text.  A corner-form file
+        (``[[corners]]``, :mod:`hisride.car.io`) gives a
+        :class:`~hisride.car.Car`.
 
     Returns
     -------
-    Vehicle
+    Vehicle or Car
 
     Raises
     ------
@@ -390,7 +392,8 @@ def load_vehicle(path) -> Vehicle:
         file, too large, not UTF-8, nested too deeply or not valid TOML, or a
         field is unknown, missing, of the wrong type or out of range.
     """
-    return vehicle_from_toml(read_vehicle_text(path), os.fspath(path))
+    from .car.io import from_toml
+    return from_toml(read_vehicle_text(path), os.fspath(path))
 
 
 def _fmt(value) -> str:
@@ -498,7 +501,11 @@ def save_vehicle(vehicle: Vehicle, path, comments: bool = True) -> Path:
         names something other than a regular file, or the file cannot be
         written.
     """
-    text = vehicle_to_toml(vehicle, comments).encode("utf-8")
+    return _write_text(vehicle_to_toml(vehicle, comments).encode("utf-8"), path)
+
+
+def _write_text(text: bytes, path) -> Path:
+    """Write ``text`` to ``path``: a new or an existing regular file, never anything else."""
     field = "output file"
     name = _path(path, field, "must be a path to a file to write")
     try:

@@ -16,12 +16,15 @@ pushing body and wheel apart) acts as the generalised force L^T F.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
+from .car import mechanics as corners
 from .params import Vehicle
 
 __all__ = ["DOFS", "strut_rows", "mass_matrix", "damping_matrix", "stiffness_matrix",
-           "road_stiffness", "road_damping", "mechanical_block", "MECH_INPUTS", "MECH_OUTPUTS"]
+           "road_stiffness", "road_damping", "layout", "mechanical_block", "MECH_INPUTS", "MECH_OUTPUTS"]
 
 DOFS = ("y_wl", "y_wr", "y", "theta")
 
@@ -33,43 +36,48 @@ def strut_rows(half_spacing: float) -> np.ndarray:
                      [0.0, -1.0, 1.0, -b]])
 
 
+@lru_cache(maxsize=512)
+def _layout(body, left, right):
+    from .car.params import Car, CarBody, CarCorner
+    corners = tuple(CarCorner(side, 0.0, sign * body.half_spacing, c.unsprung_mass,
+                              c.tyre_stiffness, c.tyre_damping, c.spring_stiffness, c.damper)
+                    for side, sign, c in (("left", 1.0, left), ("right", -1.0, right)))
+    return Car("layout", CarBody(body.mass, roll_inertia=body.roll_inertia), corners)
+
+
+def layout(v: Vehicle):
+    """The half-car's mechanics as the two-corner :class:`~hisride.car.Car`
+    (corners ``left`` at y = +b, ``right`` at y = -b; no hydraulics); a Car
+    is its own layout."""
+    if not isinstance(v, Vehicle):
+        return v
+    return _layout(v.body, v.left, v.right)
+
+
+# The half-car's matrices are the two-corner case of the general builder.
 def mass_matrix(v: Vehicle) -> np.ndarray:
     """M = diag(m_ul, m_ur, m_s, I) [kg, kg m^2]."""
-    return np.diag([v.left.unsprung_mass, v.right.unsprung_mass, v.body.mass,
-                    v.body.roll_inertia])
-
-
-def _struts_and_tyres(v: Vehicle, strut: str, tyre: str) -> np.ndarray:
-    l_rows = strut_rows(v.body.half_spacing)
-    per_side = np.diag([getattr(v.left, strut), getattr(v.right, strut)])
-    out = l_rows.T @ per_side @ l_rows
-    out[0, 0] += getattr(v.left, tyre)
-    out[1, 1] += getattr(v.right, tyre)
-    return out
+    return corners.mass_matrix(layout(v))
 
 
 def damping_matrix(v: Vehicle) -> np.ndarray:
     """C of eq. (3): conventional dampers L^T diag(c_s) L plus the tyre dampers."""
-    return _struts_and_tyres(v, "damper", "tyre_damping")
+    return corners.damping_matrix(layout(v))
 
 
 def stiffness_matrix(v: Vehicle) -> np.ndarray:
     """K of eq. (3): conventional springs L^T diag(k_s) L plus the tyre springs."""
-    return _struts_and_tyres(v, "spring_stiffness", "tyre_stiffness")
+    return corners.stiffness_matrix(layout(v))
 
 
 def road_stiffness(v: Vehicle) -> np.ndarray:
     """4x2 matrix mapping road heights [xi_l, xi_r] to forces: k_t on the wheel rows."""
-    out = np.zeros((4, 2))
-    out[0, 0], out[1, 1] = v.left.tyre_stiffness, v.right.tyre_stiffness
-    return out
+    return corners.road_stiffness(layout(v))
 
 
 def road_damping(v: Vehicle) -> np.ndarray:
     """4x2 matrix mapping road velocities to forces: c_t on the wheel rows."""
-    out = np.zeros((4, 2))
-    out[0, 0], out[1, 1] = v.left.tyre_damping, v.right.tyre_damping
-    return out
+    return corners.road_damping(layout(v))
 
 
 #: Outputs of :func:`mechanical_block`, in order.
@@ -111,49 +119,8 @@ def mechanical_block(v: Vehicle, name: str = "mech"):
     the HIS cylinder forces (the conventional springs and dampers are inside
     this block).
     """
-    import control
-
-    m, c, k = mass_matrix(v), damping_matrix(v), stiffness_matrix(v)
-    kt, ct = road_stiffness(v), road_damping(v)
-    minv = np.linalg.inv(m)
-    l_rows = strut_rows(v.body.half_spacing)
-    z42, i4 = np.zeros((4, 2)), np.eye(4)
-    kick = minv @ ct                                  # Ydot = x2 + kick xi
-    a = np.block([[np.zeros((4, 4)), i4], [-minv @ k, -minv @ c]])
-    # x' = A x + B [xi, xidot, F, u]: the actuators act where the struts do
-    b = np.block([[kick, z42, z42, z42],
-                  [minv @ (kt - c @ kick), z42, minv @ l_rows.T, minv @ l_rows.T]])
-    # Outputs as rows of [x1, x2 | xi, xidot, F]
-    rows_x, rows_u = [], []
-
-    def out(cx, cu):
-        rows_x.append(cx)
-        rows_u.append(cu)
-
-    n_u = len(MECH_INPUTS)
-    zero_u = np.zeros(n_u)
-    for i in range(4):
-        out(np.eye(8)[i], zero_u)
-    for i in range(4):
-        out(np.eye(8)[4 + i], np.concatenate([kick[i], np.zeros(n_u - 2)]))
-    for j in range(2):
-        out(np.concatenate([l_rows[j], np.zeros(4)]), zero_u)
-    for j in range(2):
-        out(np.concatenate([np.zeros(4), l_rows[j]]),
-            np.concatenate([l_rows[j] @ kick, np.zeros(n_u - 2)]))
-    for i in (2, 3):  # body accelerations: rows of the x2 equation (no kick on body rows)
-        out(a[4 + i], b[4 + i])
-    for j in range(2):  # k_t (xi - y_w) + c_t (xidot - ydot_w)
-        cx = np.zeros(8)
-        cx[j], cx[4 + j] = -kt[j, j], -ct[j, j]
-        cu = np.zeros(n_u)
-        cu[j] = kt[j, j] - ct[j, j] * kick[j, j]
-        cu[2 + j] = ct[j, j]
-        out(cx, cu)
-    for j in range(2):
-        out(np.concatenate([l_rows[j], np.zeros(4)]), zero_u)
-    for sign in (1.0, -1.0):  # ydot +- b thetadot (the body rows carry no kick)
-        out(np.concatenate([np.zeros(4), [0.0, 0.0, 1.0, sign * v.body.half_spacing]]), zero_u)
-    states = list(DOFS) + [f"{d}_rate" for d in DOFS]
-    return control.ss(a, b, np.array(rows_x), np.array(rows_u), inputs=list(MECH_INPUTS),
-                      outputs=list(MECH_OUTPUTS), states=states, name=name)
+    from .car.statespace import Names
+    from .car.statespace import mechanical_block as corner_block
+    names = Names(DOFS, ("ydot_wl", "ydot_wr", "ydot", "thetadot"), ("l", "r"),
+                  ("left", "right"), ("ydot_bl", "ydot_br"), ("bounce_acc", "roll_acc"))
+    return corner_block(layout(v), name, names)

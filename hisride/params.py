@@ -22,7 +22,8 @@ Plausibility bounds
 -------------------
 Every number must be a finite real (``bool`` is not a number) within the
 closed range below (machine-readable: :data:`FIELD_BOUNDS`).  The ranges hold
-the canonical car (``hisride/presets/typical.toml``) with any parameter scaled
+the canonical car (``hisride/presets/typical.toml``; ``pitch_inertia`` from the
+full car ``full_car_roll_his.toml``) with any parameter scaled
 anywhere from 0.01 to 100 times, with room to spare, and reject values no car
 can have and that would overflow the models' numerics (a 1e300 m pipe, a
 1e-6 kg body).  The polytropic index keeps its physical range instead.
@@ -32,6 +33,7 @@ field               unit        min      max      canonical
 ==================  ==========  =======  =======  =============
 mass                kg          1e-3     1e6      600
 roll_inertia        kg m^2      1e-6     1e8      250
+pitch_inertia       kg m^2      1e-6     1e8      1920
 half_spacing        m           1e-3     1e3      0.75
 track_width         m           1e-3     1e3      1.5
 unsprung_mass       kg          1e-3     1e6      45
@@ -87,7 +89,8 @@ FRICTION_MODELS = ("dissipative", "linear", "lossless")
 
 #: SI unit of every numeric field, by field name.
 FIELD_UNITS = {
-    "mass": "kg", "roll_inertia": "kg m^2", "half_spacing": "m", "track_width": "m",
+    "mass": "kg", "roll_inertia": "kg m^2", "pitch_inertia": "kg m^2",
+    "half_spacing": "m", "track_width": "m",
     "unsprung_mass": "kg", "tyre_stiffness": "N/m", "tyre_damping": "N s/m",
     "spring_stiffness": "N/m", "damper": "N s/m",
     "density": "kg/m^3", "viscosity": "m^2/s", "bulk_modulus": "Pa",
@@ -100,7 +103,7 @@ FIELD_UNITS = {
 #: of :data:`FIELD_UNITS`; a min of 0 means zero is allowed.  See the table in
 #: the module docstring.
 FIELD_BOUNDS = {
-    "mass": (1e-3, 1e6), "roll_inertia": (1e-6, 1e8),
+    "mass": (1e-3, 1e6), "roll_inertia": (1e-6, 1e8), "pitch_inertia": (1e-6, 1e8),
     "half_spacing": (1e-3, 1e3), "track_width": (1e-3, 1e3),
     "unsprung_mass": (1e-3, 1e6), "tyre_stiffness": (1.0, 1e14),
     "tyre_damping": (0.0, 1e12), "spring_stiffness": (0.0, 1e14), "damper": (0.0, 1e12),

@@ -18,11 +18,15 @@ from .errors import ModelError, ParameterError
 from .hydraulics.network import his_factors
 from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_stiffness,
                         stiffness_matrix, strut_rows)
+from .car import model as car_model
+from .car.params import Car
+from .hydraulics import graph
+from .hydraulics.network import his_stiffness as _chain_his_stiffness
 from .params import Vehicle
 
 __all__ = ["DOFS", "INPUTS", "OUTPUTS", "PAPER_OUTPUTS", "MAX_FREQS", "check_vehicle",
            "check_freqs_hz", "check_band",
-           "dynamic_stiffness", "road_forcing", "frf", "output_frf", "outputs_from_frf",
+           "dynamic_stiffness", "his_matrix", "road_forcing", "frf", "output_frf", "outputs_from_frf",
            "named_frf"]
 
 INPUTS = ("left", "right")
@@ -82,6 +86,16 @@ def check_band(band_hz, name: str = "band_hz", finite: str | None = None) -> tup
     return lo, hi
 
 
+def his_matrix(v, s) -> np.ndarray:
+    """K_his(s) of a Vehicle or a Car, shape (n, n_dofs, n_dofs) (zeros without HIS)."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    if isinstance(v, Car):
+        return graph.his_stiffness(v, s)
+    if v.hydraulics is None:
+        return np.zeros((s.size, 4, 4), dtype=complex)
+    return _chain_his_stiffness(v.hydraulics, v.body.half_spacing, s)
+
+
 def _stiffness_terms(v: Vehicle, s):
     """D(s) as ``basis @ mats``: [s^2, s, 1, kv] (n, k) times [M; C; K; W (x) W] (k, 16)."""
     basis = [s ** 2, s, np.ones_like(s)]
@@ -98,16 +112,19 @@ def dynamic_stiffness(v: Vehicle, s) -> np.ndarray:
 
     Parameters
     ----------
-    v : Vehicle
+    v : Vehicle or hisride.car.Car
     s : array_like of complex, shape (n,)
         Laplace variable [rad/s].
 
     Returns
     -------
     ndarray of complex, shape (n, 4, 4)
-        In Y = [y_wl, y_wr, y, theta]: N/m, N/rad, N m/rad.
+        In Y = [y_wl, y_wr, y, theta]: N/m, N/rad, N m/rad (a Car: in
+        :attr:`~hisride.car.Car.dofs`).
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
+    if isinstance(v, Car):
+        return car_model.dynamic_stiffness(v, s)
     basis, mats = _stiffness_terms(v, s)
     return (basis @ mats).reshape(-1, 4, 4)   # one BLAS call for all frequencies
 
@@ -141,8 +158,11 @@ def _symmetric_solve(v: Vehicle, s) -> np.ndarray:
 
 
 def road_forcing(v: Vehicle, s) -> np.ndarray:
-    """F(s) of eq. (5), shape (n, 4, 2): c_t s + k_t on the wheel rows."""
+    """F(s) of eq. (5), shape (n, 4, 2): c_t s + k_t on the wheel rows (a Car:
+    (n, n_dofs, n_corners))."""
     s = np.atleast_1d(np.asarray(s, dtype=complex))
+    if isinstance(v, Car):
+        return car_model.road_forcing(v, s)
     return road_stiffness(v) + s[:, None, None] * road_damping(v)
 
 

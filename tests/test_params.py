@@ -202,7 +202,10 @@ def _scaled(obj, factor):
 
 def test_bounds_cover_every_numeric_field_and_the_docstring_table_matches():
     assert set(FIELD_BOUNDS) == set(FIELD_UNITS)
-    assert {name for name, _ in _floats(hisride.typical())} == set(FIELD_BOUNDS)
+    from hisride.car.io import preset
+    full = preset("full_car_roll_his")
+    assert {name for name, _ in _floats(hisride.typical())} | \
+        {name for name, _ in _floats(full.body) if name in FIELD_BOUNDS} == set(FIELD_BOUNDS)
     table = {}
     for line in hisride.params.__doc__.splitlines():
         cells = line.split()
@@ -213,6 +216,7 @@ def test_bounds_cover_every_numeric_field_and_the_docstring_table_matches():
     for name, (unit, lo, hi) in table.items():
         assert " ".join(unit) == FIELD_UNITS[name] and (lo, hi) == FIELD_BOUNDS[name], name
         assert all(lo <= v <= hi for n, v in _floats(hisride.typical()) if n == name), name
+        assert all(lo <= v <= hi for n, v in _floats(full.body) if n == name), name
 
 
 @pytest.mark.parametrize("factor", [0.01, 0.1, 10.0, 100.0])

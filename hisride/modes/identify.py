@@ -40,7 +40,8 @@ from scipy.optimize import linear_sum_assignment
 
 from ..errors import ConvergenceError
 
-__all__ = ["MODE_LABELS", "Mode", "Modes", "peaks", "effective_mass", "energy_shares",
+__all__ = ["MODE_LABELS", "Mode", "Modes", "CarModes", "Frame", "frame", "wheel_patterns",
+           "axles_coupled", "peaks", "effective_mass", "energy_shares",
            "participation", "assign"]
 
 MODE_LABELS = ("bounce", "roll", "hop_bounce", "hop_roll")
@@ -128,43 +129,178 @@ class Modes:
         return {m.label: m.as_dict() for m in self}
 
 
+@dataclass(frozen=True)
+class CarModes:
+    """The structural modes of any car, by label, plus the other roots found.
+
+    Labels: the body's ``bounce``, ``roll``, ``pitch`` (those it has), then the
+    wheel modes of :func:`wheel_patterns`; ``modes["roll"]`` or ``modes.roll``.
+
+    Attributes
+    ----------
+    modes : tuple of Mode
+        One per label, body first.
+    extra : tuple of Mode
+        Roots that are not structural modes (``"hydraulic"``), by |s|.
+    """
+
+    modes: tuple
+    extra: tuple = ()
+
+    @property
+    def labels(self) -> tuple:
+        return tuple(m.label for m in self.modes)
+
+    def __getitem__(self, label: str) -> Mode:
+        for m in self.modes:
+            if m.label == label:
+                return m
+        raise KeyError(label)
+
+    def __getattr__(self, label: str) -> Mode:
+        if label.startswith("_") or label in ("modes", "extra"):
+            raise AttributeError(label)
+        try:
+            return self[label]
+        except KeyError:
+            raise AttributeError(label) from None
+
+    def __iter__(self):
+        return iter(self.modes)
+
+    @property
+    def hydraulic(self) -> tuple:
+        """The oscillatory non-structural roots."""
+        return tuple(m for m in self.extra if m.pole.imag > 1e-9 * abs(m.pole))
+
+    def as_dict(self) -> dict:
+        """{label: {"f_hz": .., "zeta": ..}} for the structural modes."""
+        return {m.label: m.as_dict() for m in self.modes}
+
+
 def normalise(shape) -> np.ndarray:
     """``shape`` scaled so that its largest entry is 1."""
     shape = np.asarray(shape, dtype=complex)
     return shape / shape[np.argmax(np.abs(shape))]
 
 
-def _coordinates(half_spacing: float) -> np.ndarray:
-    """Rows: heave y, roll b theta, wheels in phase, wheels in anti-phase, from Y [m]."""
-    b = half_spacing
-    return np.array([[0.0, 0.0, 1.0, 0.0],
-                     [0.0, 0.0, 0.0, b],
-                     [0.5, 0.5, 0.0, 0.0],
-                     [0.5, -0.5, 0.0, 0.0]])
+@dataclass(frozen=True)
+class Frame:
+    """The label coordinates of a car: q = P Y [m], one label per coordinate.
+
+    Attributes
+    ----------
+    labels : tuple of str
+        One per row of ``coords``; the first ``n_body`` are body labels.
+    coords : ndarray, shape (n_dofs, n_dofs)
+        P, invertible: body heave, roll and pitch as displacements (roll times
+        half the track, pitch times half the wheelbase), then wheel patterns
+        (mean of the wheels' heights weighted by +-1).
+    roads : ndarray, shape (n_corners, n_patterns)
+        Road patterns whose larger response reads a peak.
+    n_body : int
+    """
+
+    labels: tuple
+    coords: np.ndarray = field(repr=False)
+    roads: np.ndarray = field(repr=False)
+    n_body: int = 2
 
 
-# Road inputs [xi_l, xi_r] for unit in-phase and unit anti-phase road heights.
-_ROAD_PAIRS = np.array([[1.0, 1.0], [1.0, -1.0]])
+def _half_car_frame(b: float) -> Frame:
+    p = np.array([[0.0, 0.0, 1.0, 0.0],
+                  [0.0, 0.0, 0.0, b],
+                  [0.5, 0.5, 0.0, 0.0],
+                  [0.5, -0.5, 0.0, 0.0]])
+    return Frame(MODE_LABELS, p, np.array([[1.0, 1.0], [1.0, -1.0]]), 2)
 
 
-def peaks(half_spacing: float, poles, residues) -> np.ndarray:
-    """Resonant peaks |R| / |Re s| of each root in the four label coordinates [m/m].
+def axles_coupled(car) -> bool:
+    """True when a bar or a hydraulic circuit joins corners of different axles
+    (different x)."""
+    x = {c.name: c.x for c in car.corners}
+    groups = [bar.corners for bar in car.anti_roll_bars]
+    if car.hydraulics is not None:
+        groups += [[p.split(".")[0] for p in net.ports] for net in car.hydraulics.circuits]
+    return any(len({x[c] for c in g}) > 1 for g in groups)
+
+
+def wheel_patterns(car) -> tuple[tuple, np.ndarray]:
+    """Labels and +-1 patterns (n_corners, n_corners) of the wheel modes of a car.
+
+    Four corners on two axles and two sides: ``hop_bounce`` (all in phase),
+    ``hop_pitch`` (front against rear), ``hop_roll`` (left against right),
+    ``hop_warp`` (one diagonal against the other); where no bar or circuit
+    joins the axles, by axle instead: ``hop_front``, ``tramp_front``,
+    ``hop_rear``, ``tramp_rear``.  Two corners side by side: ``hop_bounce``,
+    ``hop_roll`` (the half-car); front and rear: ``hop_front``, ``hop_rear``.
+    Any other layout: ``hop_<corner>`` per corner.
+    """
+    x = np.array([c.x for c in car.corners])
+    y = np.array([c.y for c in car.corners])
+    n = x.size
+    sx, sy = np.sign(x - x.mean()), np.sign(y - y.mean())
+    if n == 4 and np.all(sx != 0) and np.all(sy != 0) and sx.sum() == 0 and sy.sum() == 0 \
+            and (sx * sy).sum() == 0:
+        if axles_coupled(car):
+            return (("hop_bounce", "hop_pitch", "hop_roll", "hop_warp"),
+                    np.column_stack([np.ones(4), sx, sy, sx * sy]))
+        front, rear = (sx > 0).astype(float), (sx < 0).astype(float)
+        return (("hop_front", "tramp_front", "hop_rear", "tramp_rear"),
+                np.column_stack([front, front * sy, rear, rear * sy]))
+    if n == 2 and car.has_roll and not car.has_pitch:
+        return ("hop_bounce", "hop_roll"), np.column_stack([np.ones(2), sy])
+    if n == 2 and car.has_pitch and not car.has_roll:
+        return ("hop_front", "hop_rear"), np.column_stack([sx > 0, sx < 0]).astype(float)
+    return tuple(f"hop_{c.name}" for c in car.corners), np.eye(n)
+
+
+def frame(v) -> Frame:
+    """The :class:`Frame` of a half-car :class:`~hisride.Vehicle` (the four
+    first-wave labels) or of a :class:`~hisride.car.Car`."""
+    from ..car.params import Car
+    if not isinstance(v, Car):
+        b = v if isinstance(v, (int, float)) else v.body.half_spacing
+        return _half_car_frame(float(b))
+    n = len(v.corners)
+    labels, pats = wheel_patterns(v)
+    x = np.array([c.x for c in v.corners])
+    y = np.array([c.y for c in v.corners])
+    body_labels, rows = [], []
+    scale = {"z": 1.0, "theta": (y.max() - y.min()) / 2, "phi": (x.max() - x.min()) / 2}
+    names = {"z": "bounce", "theta": "roll", "phi": "pitch"}
+    nd = n + len(v.body_dofs)
+    for i, dof in enumerate(v.body_dofs):
+        row = np.zeros(nd)
+        row[n + i] = scale[dof]
+        rows.append(row)
+        body_labels.append(names[dof])
+    for k in range(pats.shape[1]):
+        row = np.zeros(nd)
+        row[:n] = pats[:, k] / np.abs(pats[:, k]).sum()
+        rows.append(row)
+    return Frame(tuple(body_labels) + tuple(labels), np.array(rows), pats, len(body_labels))
+
+
+def peaks(v, poles, residues) -> np.ndarray:
+    """Resonant peaks |R| / |Re s| of each root in the label coordinates [m/m].
 
     Parameters
     ----------
-    half_spacing : float
-        b [m], to express roll as a displacement.
+    v : Vehicle, Car or float
+        The car (a float: the half-car's b [m], to express roll as a displacement).
     poles : array_like of complex, shape (n,)
-    residues : array_like of complex, shape (n, 4, 2)
-        Residues of T (rows Y, columns road heights xi_l, xi_r) at the poles.
+    residues : array_like of complex, shape (n, n_dofs, n_corners)
+        Residues of T (rows Y, columns road heights) at the poles.
 
     Returns
     -------
-    ndarray, shape (n, 4)
+    ndarray, shape (n, n_labels)
     """
+    fr = frame(v)
     poles = np.asarray(poles, dtype=complex)
     res = np.asarray(residues, dtype=complex)
-    coords = np.einsum("ai,nij,jb->nab", _coordinates(half_spacing), res, _ROAD_PAIRS)
+    coords = np.einsum("ai,nij,jb->nab", fr.coords, res, fr.roads)
     # An undamped root would give an infinite peak: floor the damping at 1e-3.
     sigma = np.maximum(np.abs(poles.real), 1e-3 * np.abs(poles))
     return np.abs(coords).max(axis=2) / sigma[:, None]
@@ -183,15 +319,17 @@ def effective_mass(v, s) -> np.ndarray:
     -------
     ndarray, shape (n, 4, 4), complex
     """
-    from ..hydraulics.network import his_stiffness
     from ..mechanics import mass_matrix
+    from ..vehicle import his_matrix
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    out = np.broadcast_to(mass_matrix(v), (s.size, 4, 4)).astype(complex)
+    m = mass_matrix(v)
+    n = m.shape[0]
+    out = np.broadcast_to(m, (s.size, n, n)).astype(complex)
     if v.hydraulics is None:
         return out
     h = 1e-2 * np.abs(s)
     pts = np.concatenate([s + h, s - h, s + 1j * h, s - 1j * h])
-    k = his_stiffness(v.hydraulics, v.body.half_spacing, pts).reshape(4, s.size, 4, 4)
+    k = his_matrix(v, pts).reshape(4, s.size, n, n)
     return out + (k[0] + k[1] - k[2] - k[3]) / (4 * h[:, None, None] ** 2)
 
 
@@ -208,7 +346,7 @@ def energy_shares(v, poles, shapes) -> np.ndarray:
     through a thin line counts as wheel motion, and a fluid that does not
     move (body and wheel moving together) counts nowhere.
     """
-    p = _coordinates(v.body.half_spacing)
+    p = frame(v).coords
     p_inv = np.linalg.inv(p)
     q = np.asarray(shapes, dtype=complex) @ p.T
     m_eff = effective_mass(v, poles).real
@@ -228,45 +366,51 @@ def energy_shares(v, poles, shapes) -> np.ndarray:
 
 def participation(v, poles, residues, shapes) -> np.ndarray:
     """Score (n, 4) of each root for each label: share times strength (module docstring)."""
-    amp = peaks(v.body.half_spacing, poles, residues)
+    fr = frame(v)
+    amp = peaks(v, poles, residues)
     strength = amp / np.maximum(amp.max(axis=0, keepdims=True), np.finfo(float).tiny)
     scores = energy_shares(v, poles, shapes) * strength
     # A body mode is seen in the body's response: a root with under 1 % of the
     # largest body peak cannot be one.  (A hop mode can be faint: a wheel
     # locked to the body by the fluid hops on the oil's compressibility.)
-    scores[:, :2] = np.where(strength[:, :2] >= BODY_VISIBLE, scores[:, :2], 0.0)
+    nb = fr.n_body
+    scores[:, :nb] = np.where(strength[:, :nb] >= BODY_VISIBLE, scores[:, :nb], 0.0)
     return scores
 
 
 def assign(scores) -> np.ndarray:
-    """Index of the root for each label of :data:`MODE_LABELS` (one-to-one).
+    """Index of the root for each label (column of ``scores``), one-to-one.
 
     Raises
     ------
     ConvergenceError
-        With fewer than four candidate roots.
+        With fewer candidate roots than labels.
     """
     scores = np.asarray(scores, dtype=float)
-    if scores.shape[0] < 4:
-        raise ConvergenceError(f"need at least 4 candidate roots to label the structural "
-                               f"modes, found {scores.shape[0]}")
+    n_labels = scores.shape[1]
+    if scores.shape[0] < n_labels:
+        raise ConvergenceError(f"need at least {n_labels} candidate roots to label the "
+                               f"structural modes, found {scores.shape[0]}")
     # Maximise the product of the scores (the sum of their logs), not their sum:
     # a weak but unambiguous root (a wheel locked to the body by the fluid,
     # hopping on the oil's compressibility at hundreds of Hz) then still beats
     # giving a body label to a root that does not move the body.
     rows, cols = linear_sum_assignment(-np.log(np.maximum(scores, 1e-300)))
-    out = np.empty(4, dtype=int)
+    out = np.empty(n_labels, dtype=int)
     out[cols] = rows
     return out
 
 
-def build_modes(poles, shapes, picked, extra_idx=None) -> Modes:
-    """A :class:`Modes` from candidate roots and the picked index of each label."""
+def build_modes(poles, shapes, picked, extra_idx=None, labels=None):
+    """A :class:`Modes` (``labels`` None: the half-car's four) or a
+    :class:`CarModes` from candidate roots and the picked index of each label."""
     poles = np.asarray(poles, dtype=complex)
     structural = [Mode(lbl, complex(poles[i]), normalise(shapes[i]))
-                  for lbl, i in zip(MODE_LABELS, picked)]
+                  for lbl, i in zip(MODE_LABELS if labels is None else labels, picked)]
     used = set(int(i) for i in picked)
     rest = range(poles.size) if extra_idx is None else extra_idx
     rest = sorted((i for i in rest if i not in used), key=lambda i: abs(poles[i]))
     extra = tuple(Mode("hydraulic", complex(poles[i]), normalise(shapes[i])) for i in rest)
+    if labels is not None:
+        return CarModes(tuple(structural), extra)
     return Modes(*structural, extra=extra)

@@ -22,11 +22,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConvergenceError, ModelError, ParameterError
-from ..hydraulics.network import his_stiffness
+from ..car.params import Car
 from ..mechanics import DOFS, damping_matrix, mass_matrix, stiffness_matrix
 from ..params import Vehicle
-from ..vehicle import check_vehicle, dynamic_stiffness, road_forcing
-from .identify import MODE_LABELS, Modes, assign, build_modes, participation
+from ..vehicle import check_vehicle, dynamic_stiffness, his_matrix, road_forcing
+from .identify import MODE_LABELS, Modes, assign, build_modes, frame, participation
 
 __all__ = ["conventional_modes", "exact_modes", "lti_modes", "exact_residues", "lti_residues"]
 
@@ -83,8 +83,9 @@ def exact_residues(v: Vehicle, roots):
     shapes : ndarray of complex, shape (n, 4)
     """
     roots = np.atleast_1d(np.asarray(roots, dtype=complex))
-    res = np.empty((roots.size, 4, 2), dtype=complex)
-    shapes = np.empty((roots.size, 4), dtype=complex)
+    n_dof, n_in = road_forcing(v, [1.0]).shape[1:]
+    res = np.empty((roots.size, n_dof, n_in), dtype=complex)
+    shapes = np.empty((roots.size, n_dof), dtype=complex)
     for k, s in enumerate(roots):
         d = dynamic_stiffness(v, [s])[0]
         u_mat, _, vh = np.linalg.svd(d)
@@ -97,7 +98,8 @@ def exact_residues(v: Vehicle, roots):
 
 def _label(v: Vehicle, poles, residues, shapes, extra_idx=None) -> Modes:
     scores = participation(v, poles, residues, shapes)
-    return build_modes(poles, shapes, assign(scores), extra_idx)
+    labels = frame(v).labels if isinstance(v, Car) else None
+    return build_modes(poles, shapes, assign(scores), extra_idx, labels)
 
 
 def conventional_modes(v: Vehicle) -> Modes:
@@ -158,18 +160,23 @@ def _frozen_qep(v: Vehicle, omega: float):
     """QEP matrices with the HIS stiffness frozen at frequency ``omega`` [rad/s]."""
     m, c, k = mass_matrix(v), damping_matrix(v), stiffness_matrix(v)
     w = omega if omega > 0 else 1e-3
-    khs = his_stiffness(v.hydraulics, v.body.half_spacing, [1j * w])[0]
-    kh = his_stiffness(v.hydraulics, v.body.half_spacing, [0.0])[0].real if omega <= 0 \
-        else khs.real
+    khs = his_matrix(v, [1j * w])[0]
+    kh = his_matrix(v, [0.0])[0].real if omega <= 0 else khs.real
     return m, c + khs.imag / w, k + kh
 
 
-def _qep_eigenvalues(m, c, k) -> np.ndarray:
+def _qep_eigenvalues(m, c, k, real: bool = False) -> np.ndarray:
+    """Eigenvalues of s^2 M + s C + K in the upper half-plane (``real``: the
+    real ones too, each once)."""
     n = m.shape[0]
     minv = np.linalg.inv(m)
     a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ c]])
     lam = np.linalg.eigvals(a)
-    return lam[lam.imag > 1e-9 * np.abs(lam)]
+    keep = lam.imag > 1e-9 * np.abs(lam)
+    if real:
+        keep |= np.abs(lam.imag) <= 1e-9 * np.abs(lam)
+        lam = np.where(keep & (np.abs(lam.imag) <= 1e-9 * np.abs(lam)), lam.real + 0j, lam)
+    return lam[keep]
 
 
 def frozen_starts(v: Vehicle) -> list:
@@ -293,7 +300,8 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
         If an iteration fails, fewer than four oscillatory roots are found or
         two searches converge to the same root.
     """
-    _check_vehicle(v)
+    if not isinstance(v, Car):
+        _check_vehicle(v)
     try:
         # Wandering iterates may overflow the pipe chains: every root returned
         # passes the |det D| check, so the floating-point flags are not needed.
@@ -304,7 +312,34 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
                                f"({err})") from None
 
 
+def _car_modes(car: Car):
+    """Exact modes of a :class:`~hisride.car.Car`: roots of det D(s) from the
+    frozen-stiffness starts (the QEP itself for a conventional car)."""
+    n_labels = len(frame(car).labels)
+    if car.hydraulics is None:
+        lam = _qep_eigenvalues(mass_matrix(car), damping_matrix(car), stiffness_matrix(car),
+                               real=True)
+        roots = list(lam)
+    else:
+        cands = frozen_starts(car)
+        roots = _polish(car, cands[:MAX_CANDIDATES], required=0)
+        if len(roots) < n_labels:
+            real = _qep_eigenvalues(*_frozen_qep(car, 0.0), real=True)
+            real = [x for x in real if abs(x.imag) <= 1e-9 * abs(x)]
+            _polish(car, sorted(real, key=abs)[:MAX_CANDIDATES], required=0, roots=roots)
+    if len(roots) < n_labels:
+        raise ConvergenceError(f"found {len(roots)} roots of det D(s); {n_labels} structural "
+                               "modes are needed")
+    _check_roots(car, roots)
+    res, shapes = exact_residues(car, roots)
+    return _label(car, np.array(roots), res, shapes)
+
+
 def _exact_modes(v: Vehicle, starts) -> Modes:
+    if isinstance(v, Car):
+        if starts is not None:
+            raise ParameterError("starts", starts, "is for half-cars only")
+        return _car_modes(v)
     if v.hydraulics is None:
         return conventional_modes(v)
     if starts is not None:
