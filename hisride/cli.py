@@ -102,14 +102,18 @@ def _any_vehicle(args):
     return typical() if args.vehicle is None else load(args.vehicle)
 
 
-def _vehicle(args):
-    """The --vehicle file as a half-car; a corner-form file is refused in one line."""
-    v = _any_vehicle(args)
+def _half_car(v, args):
+    """``v`` if it is a half-car; a corner-form car is refused in one line."""
     if not isinstance(v, Vehicle):
         raise ParameterError("--vehicle", args.vehicle,
                              f"is a corner-form car; '{args.command}' takes half-car files "
-                             "for now (full cars: modes, stiffness, vehicle)")
+                             "for now (full cars: modes, frf, stiffness, vehicle)")
     return v
+
+
+def _vehicle(args):
+    """The --vehicle file as a half-car (see :func:`_half_car`)."""
+    return _half_car(_any_vehicle(args), args)
 
 
 def _check_finite(obj, what: str = "result") -> None:
@@ -197,28 +201,46 @@ def _cmd_modes(args) -> int:
     return 0
 
 
+def _frf_table(t, dofs, inputs) -> dict:
+    return {inp: {dof: {"abs": np.abs(t[:, i, j]).tolist(),
+                        "phase_deg": np.degrees(np.angle(t[:, i, j])).tolist()}
+                  for i, dof in enumerate(dofs)}
+            for j, inp in enumerate(inputs)}
+
+
 def _cmd_frf(args) -> int:
     freqs = _freqs(args.freqs)
-    fl = _fleet(args)
-    vehicles = {}
-    for name, veh in fl.vehicles.items():
-        t = frf(veh, freqs, method=args.method)
-        vehicles[name] = {inp: {dof: {"abs": np.abs(t[:, i, j]).tolist(),
-                                      "phase_deg": np.degrees(np.angle(t[:, i, j])).tolist()}
-                                for i, dof in enumerate(DOFS)}
-                          for j, inp in enumerate(INPUTS)}
+    v = _any_vehicle(args)
+    if isinstance(v, Vehicle):
+        fl = _fleet(args)
+        dofs, inputs, missing = DOFS, INPUTS, missing_equivalents(fl)
+        vehicles = {name: _frf_table(frf(veh, freqs, method=args.method), DOFS, INPUTS)
+                    for name, veh in fl.vehicles.items()}
+    else:
+        from .car.model import frf as car_frf
+        from .modes.car_fleet import car_fleet
+        if args.method != "exact":
+            raise ParameterError("--method", args.method, "must be 'exact' for a corner-form "
+                                 "car (its LTI model is not built yet)")
+        fl = car_fleet(v)
+        missing = fl.errors
+        for name, why in missing.items():
+            _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+        dofs, inputs = v.dofs, v.corner_names
+        vehicles = {name: _frf_table(car_frf(c, freqs), dofs, inputs)
+                    for name, c in fl.cars.items()}
     data = {"freqs_hz": freqs.tolist(), "vehicles": vehicles}
     _check_finite(data, f"FRF (--freqs {args.freqs})")
     if args.json:
-        _dump(dict(data, vehicles=with_missing(vehicles, missing_equivalents(fl))))
+        _dump(dict(data, vehicles=with_missing(vehicles, missing)))
         return 0
     for name, per in vehicles.items():
-        for inp in INPUTS:
+        for inp in inputs:
             print(f"{name}, {inp} road input: |T| (phase deg)")
-            print(f"{'f [Hz]':>8} " + " ".join(f"{d:>20}" for d in DOFS))
+            print(f"{'f [Hz]':>8} " + " ".join(f"{d:>20}" for d in dofs))
             for k, f in enumerate(freqs):
                 cells = [f"{per[inp][d]['abs'][k]:10.4g} ({per[inp][d]['phase_deg'][k]:6.1f})"
-                         for d in DOFS]
+                         for d in dofs]
                 print(f"{f:8.3f} " + " ".join(f"{c:>20}" for c in cells))
             print()
     return 0
@@ -414,9 +436,10 @@ def _cmd_report(args) -> int:
     if not args.out:
         raise ParameterError("--out", args.out, "must name a directory, e.g. hisride-report")
     if args.vehicle is not None:   # read once: the text stored is the car analysed
-        from .io import read_vehicle_text, vehicle_from_toml
+        from .car.io import from_toml
+        from .io import read_vehicle_text
         text = read_vehicle_text(args.vehicle)
-        vehicle = vehicle_from_toml(text, args.vehicle)
+        vehicle = _half_car(from_toml(text, args.vehicle), args)
     else:
         vehicle, text = typical(), None
     rep = build_report(vehicle, args.out, speeds, band, quiet=args.quiet, vehicle_text=text)

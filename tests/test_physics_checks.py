@@ -234,3 +234,141 @@ def test_static_volume_stiffness_is_the_limit_of_the_exact_chain(canon):
         np.testing.assert_allclose(near, static, rtol=1e-5)
         np.testing.assert_allclose(static, np.full((2, 2), 1 / net.total_capacitance(circuit, hyd)),
                                    rtol=1e-12)
+
+
+# --------------------------------------------------------------------------
+# Third sample's survivors (seed 2026, 170 mutants)
+# --------------------------------------------------------------------------
+
+def test_profiles_default_to_every_harmonic_below_nyquist_on_a_periodic_grid():
+    """Without f_max the synthesis fills every line 1 <= k < n/2 of the DFT
+    (up to fs/2); the record is sampled at fs from t = 0 and spans exactly one
+    period, n / fs = duration."""
+    duration, fs = 2.0, 32.0
+    t, xi, _ = rd.profiles(hisride.Road(), 1.5, 10.0, duration, fs, np.random.default_rng(3))
+    n = t.size
+    assert n == duration * fs and t[0] == 0.0
+    np.testing.assert_allclose(np.diff(t), 1 / fs, rtol=1e-12)
+    spec = np.abs(np.fft.rfft(xi[0]))
+    assert np.all(spec[1:n // 2] > 1e-9 * spec.max())
+
+
+def test_shaping_filters_roll_off_at_their_relative_degree():
+    """F(p) with n_p poles and n_z zeros falls as p^-(n_p - n_z) far above its
+    corners: the PSD as kappa^-2(n_p - n_z), and the realisation has n_p states."""
+    road = hisride.Road()
+    for n_poles, n_zeros in ((9, 7), (7, 4)):
+        for flt in rd.road_filters(road, 1.5, n_poles=n_poles, n_zeros=n_zeros):
+            psd = flt.psd(np.array([1e5, 1e6]))
+            slope = np.log10(psd[1] / psd[0])
+            assert slope == pytest.approx(-2 * (n_poles - n_zeros), abs=1e-3)
+            assert flt.ss(10.0)[0].shape == (n_poles, n_poles)
+
+
+def test_shaping_filter_fits_a_band_of_long_waves_only():
+    """The fit works over any band, also one of long waves only (wavelengths
+    100 m to 1 km, a decade: 5 poles, 3 zeros): the filter follows the exact
+    PSD there to hundredths of a dB."""
+    road = hisride.Road()
+    kappa = np.logspace(-3, -2, 9)
+    fits = rd.road_filters(road, 1.5, band=(1e-3, 1e-2), n_poles=5, n_zeros=3)
+    for flt, target in zip(fits, rd.track_psds(road, kappa, 1.5)):
+        assert flt.max_error_db < 0.05
+        assert np.all(np.abs(10 * np.log10(flt.psd(kappa) / target)) <= flt.max_error_db + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def canon_modes(canon):
+    return hisride.exact_modes(canon)
+
+
+def test_frozen_stiffness_starts_approximate_the_exact_roots(canon, canon_modes):
+    """The frozen-stiffness iteration (K_his frozen at the current modal
+    frequency) is an approximate method for det D(s) = 0: its four starts lie
+    within 15 % of the exact roots (upper half-plane, like the roots)."""
+    starts = roots.frozen_starts(canon)
+    assert len(starts) == 4
+    for m in canon_modes:
+        assert min(abs(s - m.pole) for s in starts) < 0.15 * abs(m.pole), m.label
+
+
+def test_lti_starts_split_the_poles_into_real_and_oscillatory(canon):
+    """A real system's poles are real or come in conjugate pairs: the real
+    starts are exactly the LTI model's real poles, in order of |s|, and the
+    oscillatory starts lie in the upper half-plane."""
+    osc, real = roots.lti_starts(canon)
+    lam = np.linalg.eigvals(np.asarray(roots._start_system(canon).A))
+    n_real = int(np.sum(lam.imag == 0))
+    assert n_real > 0 and len(real) == n_real
+    assert all(s.imag == 0 for s in real) and np.all(np.diff(np.abs(real)) >= 0)
+    assert all(s.imag > 0 for s in osc)
+
+
+def test_exact_search_finds_the_hydraulic_roots_of_the_lti_model(canon):
+    """Two accumulators per circuit: the fluid between them rings near 4.7 Hz.
+    Each oscillatory hydraulic pole of the LTI model below twice the highest
+    structural frequency is also found as an exact (hydraulic) root, within
+    the LTI model's accuracy."""
+    from variants import two_accumulators
+    from hisride.modes import lti_modes
+    v = two_accumulators(canon)
+    exact, ss = hisride.exact_modes(v), lti_modes(v)
+    top = 2 * max(m.f_hz for m in ss)
+    wanted = [m for m in ss.hydraulic if m.f_hz <= top]
+    assert wanted
+    for m in wanted:
+        assert min(abs(x.pole / m.pole - 1) for x in exact.hydraulic) < 5e-3
+
+
+def test_equivalent_newton_polish_recovers_the_closed_form(canon, canon_modes):
+    """Newton's method on (k_e, c_e) is an independent route to the equivalent
+    car's closed form (the quadratic in kappa): started 10 % off it returns the
+    same spring and damper, and that conventional car's eigenvalue is the
+    target to 1e-10."""
+    import importlib
+    from hisride.mechanics import mechanical_block
+    eqm = importlib.import_module("hisride.modes.equivalents")
+    for mode in ("bounce", "roll"):
+        lam = canon_modes[mode].pole
+        eq = hisride.equivalent(canon, mode, lam)
+        k, c, res = eqm._polish(canon, mode, lam, 1.1 * eq.k, eq.c / 1.1, 1e-10)
+        assert k == pytest.approx(eq.k, rel=1e-9) and c == pytest.approx(eq.c, rel=1e-9)
+        eig = np.linalg.eigvals(np.asarray(mechanical_block(canon.conventional(k, c)).A))
+        assert np.min(np.abs(eig - lam)) <= 1e-10 * abs(lam) and res <= 1e-10
+
+
+def test_an_unreachable_eigenvalue_tolerance_is_a_convergence_error(canon, canon_modes):
+    """No floating-point eigenvalue matches its target to 1e-30: equivalent()
+    reports the residual each candidate reached instead of returning a car."""
+    with pytest.raises(hisride.ConvergenceError, match="residual"):
+        hisride.equivalent(canon, "bounce", canon_modes.bounce.pole, tol=1e-30)
+
+
+# --------------------------------------------------------------------------
+# Rational hydraulics
+# --------------------------------------------------------------------------
+
+def test_rational_circuit_without_pipes_is_exact(canon):
+    """The rational model approximates only the pipes: a circuit of valves and
+    accumulator branches alone has the exact volume stiffness, to roundoff."""
+    import dataclasses
+    from hisride.hydraulics import network as net, rational
+    hyd = canon.hydraulics
+    circuits = tuple(dataclasses.replace(c, elements=tuple(e for e in c.elements
+                                                            if not isinstance(e, hisride.Pipe)))
+                     for c in hyd.circuits)
+    hyd = dataclasses.replace(hyd, circuits=circuits)
+    s = 2j * np.pi * np.array([0.1, 1.0, 10.0, 100.0])
+    for circuit in circuits:
+        np.testing.assert_allclose(rational.volume_stiffness(circuit, hyd, s),
+                                   net.volume_stiffness(circuit, hyd, s), rtol=1e-12)
+
+
+def test_orders_for_an_unknown_pipe_are_refused(canon):
+    """Input contract: an order for a pipe the car does not have is a
+    ParameterError that lists the pipes it has."""
+    from hisride.hydraulics import rational
+    paths = [p for p, _ in rational.pipe_paths(canon.hydraulics)]
+    with pytest.raises(hisride.ParameterError, match="must be a pipe path") as err:
+        rational.check_orders(canon.hydraulics, {"no.such.pipe": (1, 1)})
+    assert all(p in str(err.value) for p in paths)

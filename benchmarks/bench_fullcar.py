@@ -1,0 +1,48 @@
+"""Benchmark: exact FRF of the full car ``full_car_roll_his``, 10,000 frequencies,
+all four road inputs (issue 10: at most 30 ms on one core).
+
+Baseline, measured in the same run: a loop that builds D(s) and F(s) and calls
+numpy.linalg.solve once per frequency.  Also times the static stiffness table
+and the exact modes.  Prints JSON.
+"""
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import median_time, np  # noqa: E402
+
+import hisride  # noqa: E402
+from hisride.car.model import dynamic_stiffness, frf, road_forcing  # noqa: E402
+
+
+def main():
+    car = hisride.preset("full_car_roll_his")
+    freqs = np.linspace(0.0, 20.0, 10_000)
+    s_all = 2j * np.pi * freqs
+
+    def baseline():
+        out = np.empty((freqs.size, 7, 4), complex)
+        for k, s in enumerate(s_all):
+            out[k] = np.linalg.solve(dynamic_stiffness(car, [s])[0], road_forcing(car, [s])[0])
+        return out
+
+    t_fast = median_time(lambda: frf(car, freqs), repeat=20)
+    t_base = median_time(baseline, repeat=1, warmup=0)
+    assert np.allclose(baseline(), frf(car, freqs), rtol=1e-9, atol=1e-12)
+    t_stiff = median_time(lambda: hisride.stiffness(car), repeat=20)
+    t_modes = median_time(lambda: hisride.exact_modes(car), repeat=3, warmup=1)
+    print(json.dumps({
+        "benchmark": "exact_frf_full_car_roll_his_10k",
+        "n_freq": freqs.size,
+        "hisride_ms": 1e3 * t_fast,
+        "goal_ms": 30.0,
+        "baseline_per_frequency_solve_ms": 1e3 * t_base,
+        "speedup_vs_baseline": t_base / t_fast,
+        "stiffness_table_ms": 1e3 * t_stiff,
+        "exact_modes_ms": 1e3 * t_modes,
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+"""The command line on corner-form (full-car) files: the issue's contracts."""
+import json
+
+import numpy as np
+
+import pytest
+
+from hisride.car.io import PRESETS, load
+from hisride.cli import main
+
+BODY = {"bounce", "roll", "pitch"}
+HOPS = {"hop_bounce", "hop_pitch", "hop_roll", "hop_warp"}
+AXLES = {"hop_front", "tramp_front", "hop_rear", "tramp_rear"}
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def his_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("car") / "f.toml"
+    assert main(["vehicle", "--preset", "full_car_roll_his", "--write", str(path)]) == 0
+    return path
+
+
+def test_list_presets(capsys):
+    code, out, _ = run(capsys, "vehicle", "--list-presets")
+    assert code == 0
+    assert [line.split()[0] for line in out.splitlines()] == list(PRESETS)
+
+
+def test_the_done_when_chain(capsys, his_file):
+    assert load(his_file).name == "full_car_roll_his"
+    code, out, _ = run(capsys, "modes", "--vehicle", str(his_file), "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) == {"his", "equivalent_bounce", "equivalent_roll", "equivalent_realistic"}
+    assert set(data["his"]) == BODY | HOPS
+    assert set(data["his"]["roll"]) == {"f_hz", "zeta"}
+    # the equivalents carry what was matched: the bounce car the HIS bounce eigenvalue,
+    # the roll car the roll eigenvalue, the realistic car the roll frequency with bars
+    for name, mode in (("equivalent_bounce", "bounce"), ("equivalent_roll", "roll")):
+        for key in ("f_hz", "zeta"):
+            assert data[name]["modes"][mode][key] == pytest.approx(data["his"][mode][key],
+                                                                   rel=1e-6)
+    real = data["equivalent_realistic"]
+    assert real["modes"]["roll"]["f_hz"] == pytest.approx(data["his"]["roll"]["f_hz"], rel=1e-6)
+    assert real["k"] == pytest.approx(data["equivalent_bounce"]["k"])
+    assert set(real["anti_roll_bars"]) == {"fl-fr", "rl-rr"}
+    code, out, _ = run(capsys, "stiffness", "--vehicle", str(his_file), "--json")
+    assert code == 0
+    k = json.loads(out)
+    assert set(k) == {"car", "equivalent_bounce", "equivalent_roll", "equivalent_realistic"}
+    assert set(k["car"]) == {"bounce", "pitch", "roll", "warp"}
+    # what the HIS buys: the realistic (bar) car needs more warp stiffness for its roll
+    assert k["equivalent_realistic"]["warp"] > 2 * k["car"]["warp"]
+
+
+def test_conventional_corner_file_in_the_commands_that_take_it(capsys, tmp_path):
+    path = tmp_path / "c.toml"
+    code, out, _ = run(capsys, "vehicle", "--preset", "full_car_conventional", "--write", str(path))
+    assert code == 0 and out.startswith("wrote the full_car_conventional vehicle")
+    code, out, _ = run(capsys, "modes", "--vehicle", str(path), "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) == {"car"} and set(data["car"]) == BODY | AXLES
+    code, out, _ = run(capsys, "stiffness", "--vehicle", str(path), "--json")
+    assert code == 0 and set(json.loads(out)) == {"car"}
+    code, out, _ = run(capsys, "frf", "--vehicle", str(path), "--freqs", "0,1", "--json")
+    assert code == 0
+    frf = json.loads(out)
+    per = frf["vehicles"]["car"]
+    assert set(per) == {"fl", "fr", "rl", "rr"}
+    assert set(per["fl"]) == {"z_fl", "z_fr", "z_rl", "z_rr", "z", "theta", "phi"}
+    # static: a common road lift moves every wheel and the body by the lift
+    for dof in ("z_fl", "z_rr", "z"):
+        lift = sum(per[c][dof]["abs"][0] * np.exp(1j * np.radians(per[c][dof]["phase_deg"][0]))
+                   for c in per)
+        assert lift == pytest.approx(1.0, abs=1e-9)
+    code, out, _ = run(capsys, "vehicle", "--show", str(path))
+    assert code == 0 and "anti-roll bar fl-fr" in out
+    # the commands that still take half-cars only say so in one line, status 2
+    for argv in (["rms"], ["check"], ["report", "--out", str(tmp_path / "r")]):
+        code, out, err = run(capsys, *argv, "--vehicle", str(path))
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, argv
+        assert "corner-form" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_half_car_stiffness_json(capsys):
+    code, out, _ = run(capsys, "stiffness", "--json")
+    assert code == 0
+    k = json.loads(out)
+    assert set(k) == {"car", "equivalent_bounce", "equivalent_roll"}
+    assert set(k["car"]) == {"bounce", "roll"}
+
+
+def test_preset_needs_write(capsys):
+    code, _, err = run(capsys, "vehicle", "--preset", "full_car_roll_his")
+    assert code == 2 and "--" in err
