@@ -372,3 +372,18 @@ def test_orders_for_an_unknown_pipe_are_refused(canon):
     with pytest.raises(hisride.ParameterError, match="must be a pipe path") as err:
         rational.check_orders(canon.hydraulics, {"no.such.pipe": (1, 1)})
     assert all(p in str(err.value) for p in paths)
+
+
+def test_port_impedance_has_a_pole_at_rest(canon):
+    """A closed circuit is a compliance: Z(s) ~ 1 1^T / (s C_total) as s -> 0,
+    so s Z(s) at s = 1e-4 j rad/s is the static volume stiffness (to 1e-4,
+    the valves' loss s R C), and Z(0) itself (infinite) is refused."""
+    from hisride.hydraulics import network as net
+    hyd = canon.hydraulics
+    for circuit in hyd.circuits:
+        s = 1e-4j
+        np.testing.assert_allclose(s * net.port_impedance(circuit, hyd, [s])[0],
+                                   np.full((2, 2), 1 / net.total_capacitance(circuit, hyd)),
+                                   rtol=1e-4)
+        with pytest.raises(hisride.ParameterError, match="non-zero"):
+            net.port_impedance(circuit, hyd, [1.0j, 0.0])

@@ -232,7 +232,9 @@ def _polish(v: Vehicle, starts, required: int, roots=None) -> list:
     for n, s0 in enumerate(starts):
         if abs(complex(s0).imag) <= 1e-9 * abs(s0):
             try:
-                roots.append(complex(_newton_root(v, complex(s0).real, found=roots).real))
+                r = _newton_root(v, complex(s0).real, found=roots)
+                # a real start may still land on an oscillatory root: keep it as found
+                roots.append(complex(r.real) if abs(r.imag) <= 1e-9 * abs(r) else r)
             except ConvergenceError:
                 if n < required:
                     raise
@@ -261,13 +263,18 @@ def _polish(v: Vehicle, starts, required: int, roots=None) -> list:
     return roots
 
 
+def _residual(v, s) -> float:
+    """|det D(s)| over Hadamard's bound (the product of D's row norms)."""
+    d = dynamic_stiffness(v, [s])[0]
+    return float(abs(np.linalg.det(d)) / np.prod(np.linalg.norm(d, axis=1)))
+
+
 def _check_roots(v: Vehicle, roots) -> None:
     for s in roots:
-        d = dynamic_stiffness(v, [s])[0]
-        det, bound = np.linalg.det(d), np.prod(np.linalg.norm(d, axis=1))
-        if not abs(det) <= 1e-10 * bound:
+        r = _residual(v, s)
+        if not r <= 1e-10:
             raise ConvergenceError(f"root s = {s:.6g} rad/s leaves |det D| / bound = "
-                                   f"{abs(det) / bound:.2e} > 1e-10")
+                                   f"{r:.2e} > 1e-10")
     for i in range(len(roots)):
         for j in range(i):
             if abs(roots[i] - roots[j]) <= 1e-6 * abs(roots[i]):
@@ -312,6 +319,30 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
                                f"({err})") from None
 
 
+#: Frequencies [Hz] at which the HIS stiffness of a Car is frozen to seed the search.
+CAR_FREEZE_HZ = (0.3, 0.7, 1.5, 3.0, 6.0, 12.0, 25.0, 50.0)
+
+
+def _car_starts(car: Car) -> list:
+    """More starts for a Car: every eigenvalue of the QEP frozen at each of
+    :data:`CAR_FREEZE_HZ` that lies within a factor 2 of its freezing frequency
+    (nearly self-consistent), oscillatory first, by |s|.  Heavily damped cars have few oscillatory frozen-at-zero eigenvalues;
+    the grid finds the modes whose stiffness the fluid changes with frequency."""
+    starts = []
+    extra = []
+    for f in CAR_FREEZE_HZ:
+        w = 2 * np.pi * f
+        lam = _qep_eigenvalues(*_frozen_qep(car, w), real=True)
+        extra += [complex(x) for x in lam if 0.5 * w <= abs(x) <= 2 * w]
+    osc = sorted((x for x in extra if abs(x.imag) > 1e-9 * abs(x)), key=abs)
+    real = sorted((x for x in extra if abs(x.imag) <= 1e-9 * abs(x)), key=abs)
+    out = []
+    for x in starts + osc + real:
+        if all(abs(x - y) > 1e-3 * abs(x) for y in out):
+            out.append(x)
+    return out[:3 * MAX_CANDIDATES]
+
+
 def _car_modes(car: Car):
     """Exact modes of a :class:`~hisride.car.Car`: roots of det D(s) from the
     frozen-stiffness starts (the QEP itself for a conventional car)."""
@@ -321,12 +352,19 @@ def _car_modes(car: Car):
                                real=True)
         roots = list(lam)
     else:
-        cands = frozen_starts(car)
-        roots = _polish(car, cands[:MAX_CANDIDATES], required=0)
+        roots = _polish(car, frozen_starts(car)[:MAX_CANDIDATES], required=0)
+        if len(roots) < n_labels:
+            # a heavily damped car: seed the search across the band as well
+            _polish(car, [x for x in _car_starts(car) if
+                          all(abs(x - r) > 1e-3 * abs(x) for r in roots)],
+                    required=0, roots=roots)
         if len(roots) < n_labels:
             real = _qep_eigenvalues(*_frozen_qep(car, 0.0), real=True)
             real = [x for x in real if abs(x.imag) <= 1e-9 * abs(x)]
             _polish(car, sorted(real, key=abs)[:MAX_CANDIDATES], required=0, roots=roots)
+    # Starts beyond the structural ones are only candidates: a search that stalled
+    # (next to a pole of the fluid's impedance) is dropped, not reported.
+    roots = [r for r in roots if _residual(car, r) <= 1e-10]
     if len(roots) < n_labels:
         raise ConvergenceError(f"found {len(roots)} roots of det D(s); {n_labels} structural "
                                "modes are needed")
