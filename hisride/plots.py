@@ -12,7 +12,8 @@ import numpy as np
 
 from .mechanics import DOFS
 
-__all__ = ["plot_displacement_frf", "save", "VEHICLE_STYLE"]
+__all__ = ["plot_displacement_frf", "save", "VEHICLE_STYLE", "plot_stiffness_bars",
+           "plot_dynamic_stiffness", "plot_corner_frf", "plot_mode_shapes"]
 
 #: Line styles of the three vehicles of the study.
 VEHICLE_STYLE = {
@@ -282,3 +283,165 @@ def plot_rms_bars(values: dict, speeds, keys=("bounce_acc_wk", "roll_acc_we",
     axes[0, 0].set_ylabel("RMS / RMS of the HIS car")
     axes[0, 0].legend()
     return fig, axes[0]
+
+
+# --- full cars (any corners) ------------------------------------------------------
+
+VEHICLE_STYLE.update({
+    "car": dict(color="C3", lw=2.0, label="car"),
+    "equivalent_realistic": dict(color="C1", lw=1.4, ls=":", label="equivalent realistic"),
+})
+
+_STIFFNESS_TITLES = {"bounce": "bounce [N/m]", "pitch": "pitch [N m/rad]",
+                     "roll": "roll [N m/rad]", "warp": "warp [N/m]"}
+
+
+def plot_stiffness_bars(tables: dict):
+    """The stiffness table as bars: one panel per entry, one bar per car.
+
+    Parameters
+    ----------
+    tables : dict
+        {car name: :func:`hisride.stiffness` table}.
+
+    Returns
+    -------
+    fig, axes : Figure and a 1-D array of Axes, one per entry
+    """
+    plt = _pyplot()
+    keys = [k for k in _STIFFNESS_TITLES if all(k in t for t in tables.values())]
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 3.6),
+                             constrained_layout=True, squeeze=False)
+    names = list(tables)
+    for ax, key in zip(axes[0], keys):
+        vals = [tables[n][key] for n in names]
+        ax.bar(range(len(names)), vals,
+               color=[style(n).get("color", "C7") for n in names])
+        ax.set_xticks(range(len(names)), [style(n)["label"] for n in names], rotation=30,
+                      ha="right", fontsize=8)
+        ax.set_title(_STIFFNESS_TITLES[key], fontsize=10)
+        ax.grid(True, axis="y", alpha=0.3)
+    fig.suptitle("Static stiffness (body free to settle, wheels on their tyres)")
+    return fig, axes[0]
+
+
+def plot_dynamic_stiffness(freqs_hz, tables: dict):
+    """|k(j omega)| of each stiffness entry against frequency, one line per car.
+
+    Parameters
+    ----------
+    freqs_hz : array_like, shape (n,)
+    tables : dict
+        {car name: :func:`hisride.car.stiffness.dynamic_stiffness_table`}.
+
+    Returns
+    -------
+    fig, axes
+    """
+    plt = _pyplot()
+    keys = [k for k in _STIFFNESS_TITLES if all(k in t for t in tables.values())]
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.4 * len(keys), 3.4), sharex=True,
+                             constrained_layout=True, squeeze=False)
+    f = np.asarray(freqs_hz)
+    for ax, key in zip(axes[0], keys):
+        for name, t in tables.items():
+            ax.semilogy(f, t[key], **style(name))
+        ax.set_title("|" + _STIFFNESS_TITLES[key].replace(" [", "| ["), fontsize=10)
+        ax.set_xlabel("frequency [Hz]")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Dynamic stiffness")
+    return fig, axes[0]
+
+
+def plot_corner_frf(freqs_hz, frfs: dict, car, dofs=None):
+    """|T| of chosen DOFs for each input corner (one column per corner).
+
+    Parameters
+    ----------
+    freqs_hz : array_like, shape (n,)
+    frfs : dict
+        {name: FRFs (n, n_dofs, n_corners)} as from :func:`hisride.car.model.frf`.
+    car : Car
+        Names the DOFs and corners.
+    dofs : sequence of str, optional
+        Rows (default the body DOFs and the input corner's own wheel).
+
+    Returns
+    -------
+    fig, axes : Figure and a (n_rows, n_corners) array of Axes
+    """
+    plt = _pyplot()
+    body = list(car.body_dofs)
+    rows = list(dofs) if dofs is not None else ["wheel"] + body
+    nc = len(car.corners)
+    fig, axes = plt.subplots(len(rows), nc, figsize=(3.0 * nc, 2.3 * len(rows)), sharex=True,
+                             constrained_layout=True, squeeze=False)
+    f = np.asarray(freqs_hz)
+    for j, corner in enumerate(car.corner_names):
+        for r, dof in enumerate(rows):
+            name = f"z_{corner}" if dof == "wheel" else dof
+            i = car.dofs.index(name)
+            ax = axes[r, j]
+            for vname, t in frfs.items():
+                ax.plot(f, np.abs(t[:, i, j]), **style(vname))
+            unit = "rad/m" if name in ("theta", "phi") else "m/m"
+            ax.set_title(f"{name} / xi_{corner} [{unit}]", fontsize=9)
+            ax.grid(True, alpha=0.3)
+            ax.set_ylim(bottom=0)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency [Hz]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("Displacement FRFs per input corner")
+    return fig, axes
+
+
+def plot_mode_shapes(car, modes, scale: float = 0.25):
+    """Mode shapes drawn as the car's corners moving (oblique plan view).
+
+    Each panel shows the body outline through the body points above the
+    corners (z + y theta - x phi) and the wheels (dots below), displaced by the
+    real part of the normalised mode shape times ``scale`` (in metres of
+    drawing per unit shape), over the car at rest (grey).
+
+    Parameters
+    ----------
+    car : Car
+    modes : CarModes or Modes
+        From :func:`hisride.exact_modes`.
+    scale : float
+
+    Returns
+    -------
+    fig, axes
+    """
+    from .car.mechanics import geometry
+    plt = _pyplot()
+    modes = list(modes)
+    ncol = min(4, len(modes))
+    nrow = int(np.ceil(len(modes) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 2.8 * nrow),
+                             constrained_layout=True, squeeze=False)
+    x = np.array([c.x for c in car.corners])
+    y = np.array([c.y for c in car.corners])
+    n = x.size
+    order = np.argsort(np.arctan2(y - y.mean(), x - x.mean()))   # outline around the body
+    sx, sy = x + 0.45 * y, 0.45 * y                              # oblique projection
+    g = geometry(car)
+    for ax, mode in zip(axes.flat, modes):
+        shape = np.real(np.asarray(mode.shape))
+        zb = g @ shape[n:] * scale
+        zw = shape[:n] * scale
+        ring = np.r_[order, order[:1]]
+        ax.plot(sx[ring], sy[ring], color="0.75", lw=1)
+        ax.plot(sx[ring], sy[ring] + zb[ring], color="C3", lw=2)
+        ax.plot(sx, sy - 0.35 + zw, "o", color="C0", ms=5)
+        for k in range(n):
+            ax.plot([sx[k], sx[k]], [sy[k] - 0.35 + zw[k], sy[k] + zb[k]], color="C0", lw=0.8)
+        ax.set_title(f"{mode.label}: {mode.f_hz:.2f} Hz, zeta {mode.zeta:.2f}", fontsize=9)
+        ax.set_aspect("equal")
+        ax.axis("off")
+    for ax in list(axes.flat)[len(modes):]:
+        ax.axis("off")
+    fig.suptitle(f"Mode shapes of {car.name} (body red, wheels blue; front to the right)")
+    return fig, axes

@@ -387,3 +387,23 @@ def test_port_impedance_has_a_pole_at_rest(canon):
                                    rtol=1e-4)
         with pytest.raises(hisride.ParameterError, match="non-zero"):
             net.port_impedance(circuit, hyd, [1.0j, 0.0])
+
+
+def test_adaptive_quadrature_keeps_to_its_interval_budget():
+    """2 + cos(w x) on [0, 1] with w = 2 pi 301.3 (integral 2 + sin(w) / w)
+    needs hundreds of intervals at once: the default budget reaches it, a
+    budget of 16 cannot and says so (ModelError), never evaluating more than
+    15 nodes per allowed interval in one sweep."""
+    from hisride.ride import adaptive_quad
+    w, sizes = 2 * np.pi * 301.3, []
+
+    def wave(x):
+        sizes.append(x.size)
+        return (2 + np.cos(w * x))[:, None]
+
+    val, _ = adaptive_quad(wave, 0.0, 1.0)
+    assert val[0] == pytest.approx(2 + np.sin(w) / w, rel=1e-5)
+    sizes.clear()
+    with pytest.raises(hisride.ModelError, match="did not reach"):
+        adaptive_quad(wave, 0.0, 1.0, max_intervals=16)
+    assert max(sizes) <= 15 * 16

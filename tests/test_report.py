@@ -227,7 +227,7 @@ def test_forged_or_broken_marker_is_not_a_report(tmp_path, capsys):
 
 
 def test_empty_existing_directory_is_used(tmp_path):
-    import hisride.report as rep
+    import hisride.publish as rep
     out = tmp_path / "empty"
     out.mkdir()
     target, tmp = rep._prepare_out(out, ["index.html"])
@@ -238,7 +238,7 @@ def test_empty_existing_directory_is_used(tmp_path):
 
 
 def test_exchange_swaps_two_directories(tmp_path):
-    import hisride.report as rep
+    import hisride.publish as rep
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir()
     b.mkdir()
@@ -252,7 +252,7 @@ def test_exchange_swaps_two_directories(tmp_path):
 def _publish_watched(tmp_path, monkeypatch, exchange=True):
     """Replace a previous report with _publish while every os call that moves or
     deletes anything checks that DIR holds a complete report before and after."""
-    import hisride.report as rep
+    import hisride.publish as rep
     out = tmp_path / "rep"
     _previous_report(out, "old")
     target, tmp = rep._prepare_out(out, ["index.html"])
@@ -287,7 +287,7 @@ def _publish_watched(tmp_path, monkeypatch, exchange=True):
 
 
 def test_replacing_a_report_is_atomic(tmp_path, monkeypatch):
-    import hisride.report as rep
+    import hisride.publish as rep
     probe = tmp_path / "probe"
     probe.mkdir()
     (probe / "a").mkdir()
@@ -306,7 +306,7 @@ def test_fallback_publish_has_the_window_the_watch_detects(tmp_path, monkeypatch
 
 
 def test_leftovers_of_killed_runs_are_cleaned(tmp_path):
-    import hisride.report as rep
+    import hisride.publish as rep
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True).stdout.strip()
     out = tmp_path / "rep"
