@@ -107,7 +107,7 @@ def _half_car(v, args):
     if not isinstance(v, Vehicle):
         raise ParameterError("--vehicle", args.vehicle,
                              f"is a corner-form car; '{args.command}' takes half-car files "
-                             "for now (full cars: modes, frf, stiffness, vehicle)")
+                             "for now (full cars: modes, frf, stiffness, report, vehicle)")
     return v
 
 
@@ -439,9 +439,17 @@ def _cmd_report(args) -> int:
         from .car.io import from_toml
         from .io import read_vehicle_text
         text = read_vehicle_text(args.vehicle)
-        vehicle = _half_car(from_toml(text, args.vehicle), args)
+        vehicle = from_toml(text, args.vehicle)
     else:
         vehicle, text = typical(), None
+    if not isinstance(vehicle, Vehicle):
+        from .report_car import build_car_report
+        rep = build_car_report(vehicle, args.out, band, quiet=args.quiet, vehicle_text=text)
+        for line in rep.results["warnings"]:
+            _warn(line)
+        print(rep.results["ride"])
+        print(f"report: {rep.out / 'index.html'}")
+        return 0
     rep = build_report(vehicle, args.out, speeds, band, quiet=args.quiet, vehicle_text=text)
     for line in rep.results.get("warnings", []):
         _warn(line)

@@ -83,11 +83,10 @@ def test_conventional_corner_file_in_the_commands_that_take_it(capsys, tmp_path)
     code, out, _ = run(capsys, "vehicle", "--show", str(path))
     assert code == 0 and "anti-roll bar fl-fr" in out
     # the commands that still take half-cars only say so in one line, status 2
-    for argv in (["rms"], ["check"], ["report", "--out", str(tmp_path / "r")]):
+    for argv in (["rms"], ["check"]):
         code, out, err = run(capsys, *argv, "--vehicle", str(path))
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, argv
         assert "corner-form" in err
-    assert not (tmp_path / "r").exists()
 
 
 def test_half_car_stiffness_json(capsys):
@@ -101,3 +100,29 @@ def test_half_car_stiffness_json(capsys):
 def test_preset_needs_write(capsys):
     code, _, err = run(capsys, "vehicle", "--preset", "full_car_roll_his")
     assert code == 2 and "--" in err
+
+
+def test_full_car_report(capsys, his_file, tmp_path):
+    from hisride.publish import MARKER
+    from hisride.report_car import RIDE_PENDING, car_report_files
+    out = tmp_path / "rep"
+    code, stdout, err = run(capsys, "report", "--vehicle", str(his_file), "--out", str(out),
+                            "--quiet")
+    assert code == 0, err
+    assert RIDE_PENDING in stdout
+    names = {p.name for p in out.iterdir()}
+    assert names == set(car_report_files()) | {MARKER}
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["modes"]["his"]) == BODY | HOPS
+    assert results["stiffness"]["car"]["warp"] < results["stiffness"]["equivalent_realistic"]["warp"]
+    assert results["vehicle_toml"] == his_file.read_text()
+    html = (out / "index.html").read_text()
+    assert html.count("<img") == len(results["figures"]) == 5
+    assert "issue 11" in html
+    # a second run replaces the report; a directory of the user's is refused
+    assert run(capsys, "report", "--vehicle", str(his_file), "--out", str(out), "--quiet")[0] == 0
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    code, _, err = run(capsys, "report", "--vehicle", str(his_file), "--out", str(mine))
+    assert code == 2 and (mine / "notes.txt").read_text() == "keep"

@@ -1,0 +1,191 @@
+"""``hisride report`` for a corner-form car (any corners): modes, equivalents,
+the stiffness table, FRFs and mode shapes, as files.
+
+Writes, into the output directory (atomically and never over a directory
+that is not a previous hisride report: :mod:`hisride.publish`):
+
+* ``index.md`` and ``index.html`` (self-contained, figures embedded);
+* figures: ``frf_corners.png`` (displacement FRFs per input corner),
+  ``stiffness.png`` (the static stiffness table as bars),
+  ``dynamic_stiffness.png``, ``mode_shapes.png``, ``pole_map.png`` (the exact
+  roots of every car);
+* ``results.json`` (modes, equivalents, stiffness, the vehicle file's text);
+* ``.hisride-report``: the marker.
+
+Ride under the four-wheel road (wheelbase filtering) is wave 2 · 4/6
+(issue 11); until it lands the report says so instead of showing RMS values.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .car.io import car_to_toml
+from .car.model import check_car, frf
+from .car.stiffness import STIFFNESS_UNITS, dynamic_stiffness_table, stiffness
+from .errors import ModelError
+from .modes.car_fleet import car_fleet
+from .plots import (plot_corner_frf, plot_dynamic_stiffness, plot_mode_shapes,
+                    plot_stiffness_bars, save, style)
+from .publish import MARKER, _discard, _prepare_out, _publish, _write_marker
+from .report import Report, _Doc, _Progress
+from .summary import non_finite, with_missing
+from .vehicle import check_band
+
+__all__ = ["build_car_report", "car_report_files", "RIDE_PENDING"]
+
+#: What the report says in place of ride results until issue 11 lands.
+RIDE_PENDING = ("Ride under a random road is not in this report yet: the four-wheel road "
+                "with wheelbase filtering arrives with wave 2 · 4/6 (issue 11). For now the "
+                "report shows modes, equivalents, stiffness and FRFs.")
+
+
+def car_report_files() -> tuple:
+    """The names of the files :func:`build_car_report` writes (besides the marker)."""
+    return tuple(sorted({"index.md", "index.html", "results.json", "frf_corners.png",
+                         "stiffness.png", "dynamic_stiffness.png", "mode_shapes.png",
+                         "pole_map.png"}))
+
+
+def _pole_map(all_modes: dict, fmax_hz: float):
+    from .plots import _pyplot
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    for name, modes in all_modes.items():
+        st = style(name)
+        p = np.array([m.pole for m in modes] + [m.pole for m in modes.extra
+                                                  if abs(m.pole) <= 2 * np.pi * 1.5 * fmax_hz])
+        ax.plot(p.real, p.imag / (2 * np.pi), "x", color=st.get("color"), label=st["label"],
+                ms=7, mew=1.5)
+        for m in modes:
+            ax.annotate(m.label, (m.pole.real, m.pole.imag / (2 * np.pi)), fontsize=7,
+                        xytext=(4, 4), textcoords="offset points", color=st.get("color"))
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("Re s [1/s]")
+    ax.set_ylabel("Im s / 2 pi [Hz]")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title("Exact roots of det D(s)")
+    return fig, ax
+
+
+def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool = False,
+                     vehicle_text: str | None = None) -> Report:
+    """Write the report of a corner-form car into ``out`` (module docstring).
+
+    Parameters
+    ----------
+    car : Car
+    out : path-like
+        New, empty, or a previous hisride report (replaced atomically).
+    band_hz : (float, float)
+        Band of the FRF and dynamic-stiffness figures [Hz].
+    quiet : bool
+        No progress lines on stderr.
+    vehicle_text : str, optional
+        The vehicle file's text for ``results.json`` (default: the car's TOML).
+
+    Returns
+    -------
+    Report
+    """
+    t0 = time.perf_counter()
+    check_car(car)
+    band = check_band(band_hz, finite="for the report")
+    planned = car_report_files()
+    shown = Path(out)
+    target, tmp = _prepare_out(out, planned)
+    try:
+        progress = _Progress(4, quiet)
+        fl = car_fleet(car)
+        cars = fl.cars
+        subject = next(iter(cars))
+        all_modes = {subject: fl.modes, **{n: e.modes for n, e in fl.equivalents.items()}}
+        progress("exact modes and equivalent cars")
+        # keyed as ``hisride stiffness --json``: the subject is "car"
+        tables = {("car" if n == subject else n): stiffness(c) for n, c in cars.items()}
+        f = np.linspace(0.0, band[1], 401)
+        dyn = {n: dynamic_stiffness_table(c, f) for n, c in cars.items()}
+        progress("stiffness tables")
+        figures = []
+        fig, _ = plot_corner_frf(f, {n: frf(c, f) for n, c in cars.items()}, car)
+        figures.append((save(fig, tmp / "frf_corners.png"),
+                        "Displacement FRFs per input corner (exact model)"))
+        fig, _ = plot_stiffness_bars(tables)
+        figures.append((save(fig, tmp / "stiffness.png"), "Static stiffness table"))
+        fig, _ = plot_dynamic_stiffness(f, dyn)
+        figures.append((save(fig, tmp / "dynamic_stiffness.png"),
+                        "Dynamic stiffness |k(j omega)|"))
+        fig, _ = plot_mode_shapes(car, fl.modes)
+        figures.append((save(fig, tmp / "mode_shapes.png"), f"Mode shapes of the {subject} car"))
+        fig, _ = _pole_map(all_modes, band[1])
+        figures.append((save(fig, tmp / "pole_map.png"), "Exact roots of every car"))
+        progress("figures")
+        results = {
+            "hisride_version": __version__,
+            "vehicle": car.name,
+            "vehicle_toml": vehicle_text if vehicle_text is not None else car_to_toml(car),
+            "dofs": list(car.dofs),
+            "band_hz": list(band),
+            "modes": fl.as_dict(),
+            "stiffness": with_missing(tables, fl.errors),
+            "stiffness_units": {k: STIFFNESS_UNITS[k] for k in tables["car"]},
+            "ride": RIDE_PENDING,
+            "warnings": [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
+                         for n, why in fl.errors.items()],
+            "figures": [p.name for p, _ in figures],
+        }
+        bad = non_finite(results)
+        if bad is not None:
+            raise ModelError(f"non-finite result in {bad} (results.json); nothing was written")
+        (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
+                                          encoding="utf-8")
+        doc = _document(car, fl, all_modes, tables, figures)
+        (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
+        (tmp / "index.html").write_text(doc.html(f"hisride report: {car.name}"), encoding="utf-8")
+        progress("index.md, index.html, results.json")
+        files = tuple(sorted(p.name for p in tmp.iterdir() if p.name != MARKER))
+        _write_marker(tmp, files)
+        _publish(tmp, target, os.fspath(shown))
+    except BaseException:
+        _discard(tmp, planned)
+        raise
+    return Report(shown, files, results, time.perf_counter() - t0)
+
+
+def _document(car, fl, all_modes, tables, figures) -> _Doc:
+    d = _Doc()
+    d.h(1, f"hisride report: {car.name}")
+    d.p(f"{len(car.corners)} corners ({', '.join(car.corner_names)}); DOFs "
+        f"{', '.join(car.dofs)}; {'hydraulic circuits ' + ', '.join(n.name for n in car.hydraulics.circuits) if car.hydraulics else 'no hydraulics'}"
+        f"{'; anti-roll bars ' + ', '.join('-'.join(b.corners) for b in car.anti_roll_bars) if car.anti_roll_bars else ''}.")
+    d.p(RIDE_PENDING)
+    d.h(2, "Modes (exact roots of det D(s))")
+    labels = fl.modes.labels
+    d.table(["mode"] + [f"{n} f_n [Hz] / zeta" for n in all_modes],
+            [[lbl] + [(f"{m[lbl].f_hz:.3f} / {m[lbl].zeta:.3f}" if lbl in m.labels else "-")
+                      for m in all_modes.values()] for lbl in labels])
+    if fl.equivalents:
+        d.ul([f"{n}: k_e = {e.k:.1f} N/m, c_e = {e.c:.1f} N s/m per corner"
+              + "".join(f", anti-roll bar {'-'.join(b.corners)} {b.stiffness:.1f} N/m"
+                        for b in e.bars) for n, e in fl.equivalents.items()])
+    for n, why in fl.errors.items():
+        d.p(f"No {n.replace('_', ' ')} car: {why}")
+    d.h(2, "Stiffness")
+    d.p("Static stiffness: a force (or moment) on one body coordinate, the road still, the "
+        "wheels on their tyres and every other coordinate free to settle; warp: the road "
+        "under one diagonal raised and under the other lowered, the generalised force per "
+        "unit articulation.")
+    keys = list(next(iter(tables.values())))
+    d.table(["car"] + [f"{k} [{STIFFNESS_UNITS[k]}]" for k in keys],
+            [[n] + [f"{t[k]:.6g}" for k in keys] for n, t in tables.items()])
+    d.h(2, "Figures")
+    for path, caption in figures:
+        d.img(path, caption)
+    return d
