@@ -304,3 +304,18 @@ def test_collinear_corners_are_refused():
     with pytest.raises(ParameterError, match="line"):
         Car("c", CarBody(500.0, 100.0, 200.0), (CarCorner("a", 1.0, 1.0, 40.0, 2e5),
                                                 CarCorner("b", -1.0, -1.0, 40.0, 2e5)))
+
+
+def test_readme_stiffness_numbers_are_true():
+    from pathlib import Path
+    text = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text().split())
+    his, bare = stiffness(preset("full_car_roll_his")), \
+        stiffness(preset("full_car_roll_his").without_hydraulics())
+    bars = stiffness(preset("full_car_conventional"))
+
+    def fmt(x):
+        return f"{float(f'{x:.3g}'):,.0f}"
+    claim = (f"the HIS adds {fmt(his['roll'] - bare['roll'])} N m/rad of static roll stiffness "
+             f"to the bare car's {fmt(bare['roll'])}")
+    assert claim in text
+    assert f"warp stiffness from {fmt(his['warp'])} to {fmt(bars['warp'])} N/m" in text
