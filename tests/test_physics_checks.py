@@ -407,3 +407,34 @@ def test_adaptive_quadrature_keeps_to_its_interval_budget():
     with pytest.raises(hisride.ModelError, match="did not reach"):
         adaptive_quad(wave, 0.0, 1.0, max_intervals=16)
     assert max(sizes) <= 15 * 16
+
+
+# --------------------------------------------------------------------------
+# Mechanics
+# --------------------------------------------------------------------------
+
+def test_mechanical_block_outputs_obey_the_kinematics(canon):
+    """In the frequency domain the rates are s times the positions and the body
+    accelerations s^2 times them: bounce_acc = s^2 y, roll_acc = s^2 theta,
+    ydot = s y, and the body points above the struts move at
+    ydot_bl/br = s (y +- b theta), for every input (road, strut and actuator forces)."""
+    from hisride.mechanics import mechanical_block
+    blk = mechanical_block(canon)
+    out = list(blk.output_labels)
+    b = canon.body.half_spacing
+    for f in (0.5, 3.0, 20.0):
+        s = 2j * np.pi * f
+        h = np.asarray(blk(s))
+        row = {name: h[out.index(name)] for name in out}
+        # the road-velocity inputs feed only the tyre forces: keep the others
+        cols = [i for i, n in enumerate(blk.input_labels) if not n.startswith("xidot")]
+        scale = np.abs(h[:, cols]).max()
+
+        def same(a, c):
+            np.testing.assert_allclose(a[cols], c[cols], rtol=1e-9, atol=1e-12 * scale)
+
+        same(row["bounce_acc"], s ** 2 * row["y"])
+        same(row["roll_acc"], s ** 2 * row["theta"])
+        same(row["ydot"], s * row["y"])
+        same(row["ydot_bl"], s * (row["y"] + b * row["theta"]))
+        same(row["ydot_br"], s * (row["y"] - b * row["theta"]))

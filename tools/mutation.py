@@ -262,6 +262,10 @@ def main(argv=None) -> int:
     def log(msg):
         print(msg, file=sys.stderr, flush=True)
 
+    # The commit mutated is HEAD when the copies are made (not when the run ends:
+    # someone may commit meanwhile).
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()
     scratch = Path(tempfile.mkdtemp(prefix="hisride-mutation-"))
     try:
         copies = []
@@ -361,8 +365,7 @@ def main(argv=None) -> int:
     key = lambda m: (m["module"], m["line"], m["col"], m["operator"])  # noqa: E731
     report = {
         "tool": f"cosmic-ray {_cr_version()}",
-        "commit": subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"],
-                                 capture_output=True, text=True).stdout.strip(),
+        "commit": commit,
         "groups": args.modules, "seed": args.seed, "max_mutants": args.max_mutants,
         "rerun": str(args.rerun) if args.rerun else None,
         "total_mutants": total, "run": len(mutants), "counts": counts,
