@@ -235,10 +235,10 @@ def accuracy(v: Vehicle, band_hz=(0.0, 20.0), n_freq: int = 2001,
 
 def mode_errors(approx: "Modes", exact: "Modes") -> dict:
     """{label: {"f_rel_err": .., "zeta_rel_err": ..}}: relative errors of f_n and zeta."""
-    from .modes import MODE_LABELS
     out = {}
-    for label in MODE_LABELS:
+    for label in (m.label for m in exact):     # the half-car's four, or any car's labels
         a, e = approx[label], exact[label]
         out[label] = {"f_rel_err": abs(a.f_hz - e.f_hz) / e.f_hz,
-                      "zeta_rel_err": abs(a.zeta - e.zeta) / e.zeta}
+                      "zeta_rel_err": abs(a.zeta - e.zeta) / e.zeta if e.zeta > 0 else
+                      abs(a.zeta - e.zeta)}
     return out

@@ -107,7 +107,7 @@ def _half_car(v, args):
     if not isinstance(v, Vehicle):
         raise ParameterError("--vehicle", args.vehicle,
                              f"is a corner-form car; '{args.command}' takes half-car files "
-                             "for now (full cars: modes, frf, stiffness, report, vehicle)")
+                             "for now (full cars: modes, frf, check, stiffness, report, vehicle)")
     return v
 
 
@@ -165,10 +165,7 @@ def _fleet(args, **kw):
 
 def _car_modes(args, car) -> int:
     from .modes.car_fleet import car_fleet
-    if args.method != "exact":
-        raise ParameterError("--method", args.method, "must be 'exact' for a corner-form car "
-                             "(its LTI model is not built yet)")
-    fl = car_fleet(car)
+    fl = car_fleet(car, method=args.method)
     for name, why in fl.errors.items():
         _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
     data = fl.as_dict()
@@ -217,18 +214,19 @@ def _cmd_frf(args) -> int:
         vehicles = {name: _frf_table(frf(veh, freqs, method=args.method), DOFS, INPUTS)
                     for name, veh in fl.vehicles.items()}
     else:
+        from .car.lti import car_lti, lti_frf
         from .car.model import frf as car_frf
         from .modes.car_fleet import car_fleet
-        if args.method != "exact":
-            raise ParameterError("--method", args.method, "must be 'exact' for a corner-form "
-                                 "car (its LTI model is not built yet)")
         fl = car_fleet(v)
         missing = fl.errors
         for name, why in missing.items():
             _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
         dofs, inputs = v.dofs, v.corner_names
-        vehicles = {name: _frf_table(car_frf(c, freqs), dofs, inputs)
-                    for name, c in fl.cars.items()}
+
+        def one(c):
+            return car_frf(c, freqs) if args.method == "exact" else \
+                lti_frf(c, car_lti(c), freqs)
+        vehicles = {name: _frf_table(one(c), dofs, inputs) for name, c in fl.cars.items()}
     data = {"freqs_hz": freqs.tolist(), "vehicles": vehicles}
     _check_finite(data, f"FRF (--freqs {args.freqs})")
     if args.json:
@@ -270,6 +268,43 @@ def _branches(text: str) -> int:
     return n
 
 
+def _car_check(args, car, band) -> int:
+    from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, mode_errors
+    from .car.lti import car_accuracy, car_lti, car_lti_order
+    from .hydraulics.rational import DEFAULT_SEGMENTS
+    from .modes import exact_modes, lti_modes
+    if args.branches is None:
+        acc = car_lti_order(car, band)
+    else:
+        acc = car_accuracy(car, args.branches, DEFAULT_SEGMENTS, band)
+    sys_ = car_lti(car, acc.branches or None, acc.segments or None, band_hz=band)
+    ok = acc.within()
+    key = "his" if car.is_his else "car"
+    result = {
+        "band_hz": list(band),
+        "max_rel_err_mag": acc.max_mag,
+        "max_err_phase_deg": acc.max_phase_deg,
+        "n_states": {key: sys_.nstates},
+        "order": {"branches": acc.branches, "segments": acc.segments},
+        "modes_ss_vs_exact": mode_errors(lti_modes(car, sys_), exact_modes(car)),
+        "bounds": {"mag": MAG_BOUND, "phase_deg": PHASE_BOUND_DEG},
+        "within_bounds": ok,
+    }
+    _check_finite(result, "accuracy")
+    if args.json:
+        _dump(result)
+    else:
+        print(f"LTI vs exact over {band[0]:g}-{band[1]:g} Hz (bounds {100 * MAG_BOUND:g} %, "
+              f"{PHASE_BOUND_DEG:g} deg): {sys_.nstates} states ({acc.branches} branches, "
+              f"{acc.segments} segments per pipe), mag {100 * acc.max_mag:.4f} %, phase "
+              f"{acc.max_phase_deg:.4f} deg")
+        for lbl, e in result["modes_ss_vs_exact"].items():
+            print(f"  mode {lbl:<12} f {100 * e['f_rel_err']:.4f} %  "
+                  f"zeta {100 * e['zeta_rel_err']:.4f} %")
+        print("within bounds" if ok else "OUT OF BOUNDS")
+    return 0 if ok else 1
+
+
 def _cmd_check(args) -> int:
     from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, accuracy, mode_errors
     from .modes import lti_modes
@@ -278,6 +313,9 @@ def _cmd_check(args) -> int:
     if not math.isfinite(band[1]):
         raise ParameterError("--band", args.band, "must be finite for check (the FRFs are "
                              "compared on a grid over the band)")
+    v = _any_vehicle(args)
+    if not isinstance(v, Vehicle):
+        return _car_check(args, v, band)
     fl = _fleet(args)
     order = {} if args.branches is None else {"branches": args.branches}
     per, wide, n_states, systems = {}, {}, {}, {}

@@ -319,3 +319,44 @@ def test_readme_stiffness_numbers_are_true():
              f"to the bare car's {fmt(bare['roll'])}")
     assert claim in text
     assert f"warp stiffness from {fmt(his['warp'])} to {fmt(bars['warp'])} N/m" in text
+
+
+
+# --- the LTI model of any car -----------------------------------------------------
+
+@pytest.mark.parametrize("name", ["full_car_roll_his", "full_car_hydragas",
+                                  "full_car_conventional"])
+def test_lti_meets_the_bound_against_the_exact_model(name):
+    import control
+    from hisride.car.lti import car_lti, car_lti_order, lti_frf
+    car = preset(name)
+    order = car_lti_order(car)
+    assert order.within()
+    sys = car_lti(car)
+    assert sys.nstates == order.n_states
+    assert np.all(control.poles(sys).real < 0)
+    # the built system's own response, against the exact model, over the band
+    f = np.linspace(0.0, 20.0, 201)
+    t, t_ss = frf(car, f), lti_frf(car, sys, f)
+    err = np.abs(t_ss - t).max(axis=0) / np.maximum(np.abs(t).max(axis=0), 1e-300)
+    assert err.max() <= 0.01 + 1e-9
+    # static: the rational model keeps the exact static limit (no drift at s = 0)
+    np.testing.assert_allclose(t_ss[0], t[0], atol=1e-9)
+
+
+def test_two_corner_lti_has_the_half_car_poles():
+    import control
+    from hisride.car.lti import car_lti
+    v = hisride.typical()
+    half = np.sort_complex(control.poles(hisride.statespace.assemble(v)))
+    car = np.sort_complex(control.poles(car_lti(from_vehicle(v), 3, 1)))
+    assert half.size == car.size
+    np.testing.assert_allclose(car, half, rtol=1e-8)
+
+
+def test_lti_modes_match_exact_modes(roll_his):
+    ss, ex = hisride.lti_modes(roll_his), exact_modes(roll_his)
+    assert ss.labels == ex.labels
+    for m in ex:
+        assert ss[m.label].f_hz == pytest.approx(m.f_hz, rel=2e-3)
+        assert ss[m.label].zeta == pytest.approx(m.zeta, rel=5e-3)

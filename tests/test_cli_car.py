@@ -83,7 +83,9 @@ def test_conventional_corner_file_in_the_commands_that_take_it(capsys, tmp_path)
     code, out, _ = run(capsys, "vehicle", "--show", str(path))
     assert code == 0 and "anti-roll bar fl-fr" in out
     # the commands that still take half-cars only say so in one line, status 2
-    for argv in (["rms"], ["check"]):
+    code, out, _ = run(capsys, "check", "--vehicle", str(path), "--json")
+    assert code == 0 and json.loads(out)["max_rel_err_mag"] == pytest.approx(0.0, abs=1e-9)
+    for argv in (["rms"],):
         code, out, err = run(capsys, *argv, "--vehicle", str(path))
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, argv
         assert "corner-form" in err
@@ -126,3 +128,20 @@ def test_full_car_report(capsys, his_file, tmp_path):
     (mine / "notes.txt").write_text("keep")
     code, _, err = run(capsys, "report", "--vehicle", str(his_file), "--out", str(mine))
     assert code == 2 and (mine / "notes.txt").read_text() == "keep"
+
+
+def test_full_car_lti_in_the_cli(capsys, his_file):
+    code, out, _ = run(capsys, "check", "--vehicle", str(his_file), "--json")
+    data = json.loads(out)
+    assert code == 0 and data["within_bounds"]
+    assert data["max_rel_err_mag"] <= 0.01 and data["max_err_phase_deg"] <= 1.0
+    assert set(data["modes_ss_vs_exact"]) == BODY | HOPS
+    # an explicit low order that misses the bound: status 1
+    code, out, _ = run(capsys, "check", "--vehicle", str(his_file), "--branches", "0")
+    assert code == 1 and "OUT OF BOUNDS" in out
+    code, out, _ = run(capsys, "modes", "--vehicle", str(his_file), "--method", "ss", "--json")
+    ss = json.loads(out)
+    code, out, _ = run(capsys, "modes", "--vehicle", str(his_file), "--json")
+    ex = json.loads(out)
+    for label, m in ex["his"].items():
+        assert ss["his"][label]["f_hz"] == pytest.approx(m["f_hz"], rel=2e-3), label

@@ -238,16 +238,26 @@ class CarFleet:
         return out
 
 
-def car_fleet(car: Car) -> CarFleet:
-    """``car`` with its modes and, for an HIS car, its equivalent conventional cars."""
+def car_fleet(car: Car, method: str = "exact") -> CarFleet:
+    """``car`` with its modes and, for an HIS car, its equivalent conventional cars.
+
+    ``method="ss"`` labels the poles of the LTI models instead
+    (:func:`hisride.lti_modes`); the equivalents then match the LTI
+    eigenvalues of the HIS car."""
     if not isinstance(car, Car):
         raise ParameterError("car", car, "must be a hisride Car")
-    modes = exact_modes(car)
+    if method not in ("exact", "ss"):
+        raise ParameterError("method", method, "must be 'exact' or 'ss'")
+    from .roots import lti_modes
+    modes = exact_modes(car) if method == "exact" else lti_modes(car)
     found, errors = {}, {}
     if car.hydraulics is not None:
         for name in CAR_EQUIVALENTS:
             try:
-                found[name] = car_equivalent(car, name[len("equivalent_"):], modes)
+                eq = car_equivalent(car, name[len("equivalent_"):], modes)
+                if method == "ss":
+                    eq = replace(eq, modes=lti_modes(eq.car))
+                found[name] = eq
             except (ConvergenceError, ModelError, np.linalg.LinAlgError) as err:
                 errors[name] = str(err)
     return CarFleet(car, modes, found, errors)

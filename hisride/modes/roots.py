@@ -37,8 +37,10 @@ MAX_CANDIDATES = 12
 _check_vehicle = check_vehicle
 
 
-def lti_residues(sys):
-    """Poles, residues of T and mode shapes of an LTI model from :func:`hisride.lti`.
+def lti_residues(sys, dofs=DOFS, inputs=("xi_l", "xi_r")):
+    """Poles, residues of T and mode shapes of an LTI model from :func:`hisride.lti`
+    (``dofs``, ``inputs``: the output and input names of T; a Car's are its
+    :attr:`~hisride.car.Car.dofs` and ``xi_<corner>``).
 
     Returns
     -------
@@ -51,12 +53,12 @@ def lti_residues(sys):
     """
     a, b, c = (np.asarray(x) for x in (sys.A, sys.B, sys.C))
     try:
-        rows = [sys.output_labels.index(d) for d in DOFS]
-        cols = [sys.input_labels.index(n) for n in ("xi_l", "xi_r")]
+        rows = [sys.output_labels.index(d) for d in dofs]
+        cols = [sys.input_labels.index(n) for n in inputs]
     except ValueError:
         raise ParameterError("sys", getattr(sys, "name", sys),
-                             f"must have outputs {', '.join(DOFS)} and inputs xi_l, xi_r "
-                             "(a system from hisride.lti)") from None
+                             f"must have outputs {', '.join(dofs)} and inputs "
+                             f"{', '.join(inputs)} (a system from hisride.lti)") from None
     lam, vec = np.linalg.eig(a)
     left = np.linalg.solve(vec, b[:, cols])           # rows: w_k^H B
     shapes = (c[rows] @ vec).T
@@ -192,8 +194,19 @@ def frozen_starts(v: Vehicle) -> list:
 
 def _start_system(v: Vehicle):
     """The unchecked LTI model at the default order: its poles only start the search."""
+    if isinstance(v, Car):
+        from ..car.lti import car_lti
+        from ..hydraulics.rational import DEFAULT_BRANCHES, DEFAULT_SEGMENTS
+        return car_lti(v, DEFAULT_BRANCHES, DEFAULT_SEGMENTS)
     from ..statespace import assemble
     return assemble(v)
+
+
+def _signals(v) -> tuple:
+    """(DOF names, road-height input names) of T for a Vehicle or a Car."""
+    if isinstance(v, Car):
+        return v.dofs, tuple(f"xi_{c}" for c in v.corner_names)
+    return DOFS, ("xi_l", "xi_r")
 
 
 def lti_starts(v: Vehicle) -> tuple | None:
@@ -207,14 +220,14 @@ def lti_starts(v: Vehicle) -> tuple | None:
         LTI model's fast poles); and the real poles in order of |s|.
     """
     try:
-        lam, res, shapes = lti_residues(_start_system(v))
+        lam, res, shapes = lti_residues(_start_system(v), *_signals(v))
     except (ConvergenceError, ModelError, ArithmeticError, np.linalg.LinAlgError):
         return None
     is_real = np.abs(lam.imag) <= 1e-9 * np.abs(lam)
     real = [complex(x) for x in sorted(lam[is_real], key=abs)]
     osc = np.where(lam.imag > 1e-9 * np.abs(lam))[0]
     lam, res, shapes = lam[osc], res[osc], shapes[osc]
-    if osc.size < 4:
+    if osc.size < len(frame(v).labels):
         return [complex(x) for x in sorted(lam, key=abs)], real
     picked = assign(participation(v, lam, res, shapes))
     top = 2 * np.abs(lam[picked]).max()
@@ -352,7 +365,11 @@ def _car_modes(car: Car):
                                real=True)
         roots = list(lam)
     else:
-        roots = _polish(car, frozen_starts(car)[:MAX_CANDIDATES], required=0)
+        starts = lti_starts(car)
+        cands, real = (frozen_starts(car), []) if starts is None else starts
+        roots = _polish(car, cands[:2 * MAX_CANDIDATES], required=0)
+        if len(roots) < n_labels and real:
+            _polish(car, real[:MAX_CANDIDATES], required=0, roots=roots)
         if len(roots) < n_labels:
             # a heavily damped car: seed the search across the band as well
             _polish(car, [x for x in _car_starts(car) if
@@ -424,6 +441,17 @@ def lti_modes(v: Vehicle, sys=None, branches: int | None = None,
         Pipe model order when ``sys`` is built here.
     """
     from ..statespace import lti
+    if isinstance(v, Car):
+        from ..car.lti import car_lti
+        sys = car_lti(v, branches, segments) if sys is None else sys
+        lam, res, shapes = lti_residues(sys, *_signals(v))
+        keep = lam.imag >= -1e-9 * np.abs(lam)
+        osc = np.where(lam.imag > 1e-9 * np.abs(lam))[0]
+        if osc.size < len(frame(v).labels):
+            osc = np.where(keep)[0]
+        picked = osc[assign(participation(v, lam[osc], res[osc], shapes[osc]))]
+        return build_modes(lam, shapes, picked, extra_idx=np.where(lam.imag >= 0)[0],
+                           labels=frame(v).labels)
     _check_vehicle(v)
     if sys is None:
         order = {k: n for k, n in (("branches", branches), ("segments", segments))
