@@ -32,6 +32,13 @@ def main():
     assert np.allclose(baseline(), frf(car, freqs), rtol=1e-9, atol=1e-12)
     t_stiff = median_time(lambda: hisride.stiffness(car), repeat=20)
     t_modes = median_time(lambda: hisride.exact_modes(car), repeat=3, warmup=1)
+    from hisride.car.lti import car_lti, car_lti_order
+    order = car_lti_order(car)
+    t_lti = median_time(lambda: car_lti(car, order.branches, order.segments), repeat=20)
+    t_order = median_time(lambda: car_lti_order(car), repeat=5)
+    import control
+    t_ss_frf = median_time(lambda: control.frequency_response(
+        car_lti(car, order.branches, order.segments), 2 * np.pi * freqs[1:1001]), repeat=3)
     print(json.dumps({
         "benchmark": "exact_frf_full_car_roll_his_10k",
         "n_freq": freqs.size,
@@ -41,6 +48,11 @@ def main():
         "speedup_vs_baseline": t_base / t_fast,
         "stiffness_table_ms": 1e3 * t_stiff,
         "exact_modes_ms": 1e3 * t_modes,
+        "lti_build_ms": 1e3 * t_lti,
+        "lti_build_goal_ms": 15.0,
+        "lti_states": order.n_states,
+        "lti_order_search_ms": 1e3 * t_order,
+        "control_frequency_response_1000_ms": 1e3 * t_ss_frf,
     }, indent=2))
 
 

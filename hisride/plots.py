@@ -101,7 +101,8 @@ def _siso(sys, inp: str, out: str):
                       np.asarray(sys.D)[[o]][:, [i]], name=f"{sys.name}: {inp}->{out}")
 
 
-def plot_bode_overlay(freqs_hz, systems: dict, exact: dict, pairs=BODE_PAIRS):
+def plot_bode_overlay(freqs_hz, systems: dict, exact: dict, pairs=BODE_PAIRS,
+                      inputs=("xi_l", "xi_r")):
     """Bode overlay of the LTI models and the exact FRFs (``control.bode_plot``).
 
     Parameters
@@ -113,8 +114,11 @@ def plot_bode_overlay(freqs_hz, systems: dict, exact: dict, pairs=BODE_PAIRS):
     exact : dict
         {vehicle name: :func:`hisride.vehicle.named_frf` of the exact model}.
     pairs : sequence of (input, output)
-        Road input ``xi_l``/``xi_r`` and an output that does not depend on
+        Road input (one of ``inputs``) and an output that does not depend on
         the road velocity (not the tyre forces).
+    inputs : sequence of str
+        The road-height inputs in the column order of the exact FRFs
+        (a full car: ``xi_<corner>`` in corner order).
 
     Returns
     -------
@@ -127,10 +131,10 @@ def plot_bode_overlay(freqs_hz, systems: dict, exact: dict, pairs=BODE_PAIRS):
     fig, axes = plt.subplots(2, len(pairs), figsize=(4.2 * len(pairs), 6.5), sharex=True,
                              squeeze=False, constrained_layout=True)
     for k, (inp, out) in enumerate(pairs):
-        col = ("xi_l", "xi_r").index(inp) if inp in ("xi_l", "xi_r") else None
+        col = list(inputs).index(inp) if inp in inputs else None
         if col is None:
             from .errors import ParameterError
-            raise ParameterError("pair input", inp, "must be 'xi_l' or 'xi_r'")
+            raise ParameterError("pair input", inp, f"must be one of {', '.join(inputs)}")
         data, labels = [], []
         for name, sys in systems.items():
             st = style(name)

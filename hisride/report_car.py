@@ -8,7 +8,8 @@ that is not a previous hisride report: :mod:`hisride.publish`):
 * figures: ``frf_corners.png`` (displacement FRFs per input corner),
   ``stiffness.png`` (the static stiffness table as bars),
   ``dynamic_stiffness.png``, ``mode_shapes.png``, ``pole_map.png`` (the exact
-  roots of every car);
+  roots of every car), ``bode_exact_vs_lti.png`` (the self-sized LTI model
+  against the exact one);
 * ``results.json`` (modes, equivalents, stiffness, the vehicle file's text);
 * ``.hisride-report``: the marker.
 
@@ -31,8 +32,8 @@ from .car.model import check_car, frf
 from .car.stiffness import STIFFNESS_UNITS, dynamic_stiffness_table, stiffness
 from .errors import ModelError
 from .modes.car_fleet import car_fleet
-from .plots import (plot_corner_frf, plot_dynamic_stiffness, plot_mode_shapes,
-                    plot_stiffness_bars, save, style)
+from .plots import (plot_bode_overlay, plot_corner_frf, plot_dynamic_stiffness,
+                    plot_mode_shapes, plot_stiffness_bars, save, style)
 from .publish import MARKER, _discard, _prepare_out, _publish, _write_marker
 from .report import Report, _Doc, _Progress
 from .summary import non_finite, with_missing
@@ -50,7 +51,7 @@ def car_report_files() -> tuple:
     """The names of the files :func:`build_car_report` writes (besides the marker)."""
     return tuple(sorted({"index.md", "index.html", "results.json", "frf_corners.png",
                          "stiffness.png", "dynamic_stiffness.png", "mode_shapes.png",
-                         "pole_map.png"}))
+                         "pole_map.png", "bode_exact_vs_lti.png"}))
 
 
 def _pole_map(all_modes: dict, fmax_hz: float):
@@ -126,6 +127,19 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         figures.append((save(fig, tmp / "mode_shapes.png"), f"Mode shapes of the {subject} car"))
         fig, _ = _pole_map(all_modes, band[1])
         figures.append((save(fig, tmp / "pole_map.png"), "Exact roots of every car"))
+        from .car.lti import car_lti, car_lti_order
+        order = car_lti_order(car, band)
+        sys_ = car_lti(car, order.branches or None, order.segments or None, band_hz=band)
+        fb = np.logspace(-1, np.log10(max(50.0, band[1])), 300)
+        t_b = frf(car, fb)
+        first = car.corner_names[0]
+        pairs = [(f"xi_{first}", d) for d in (f"z_{first}",) + car.body_dofs]
+        fig, _ = plot_bode_overlay(fb, {subject: sys_},
+                                   {subject: {d: t_b[:, i] for i, d in enumerate(car.dofs)}},
+                                   pairs, inputs=[f"xi_{c}" for c in car.corner_names])
+        figures.append((save(fig, tmp / "bode_exact_vs_lti.png"),
+                        f"Bode overlay: exact model vs the {sys_.nstates}-state LTI model "
+                        f"({100 * order.max_mag:.2f} % over the band)"))
         progress("figures")
         results = {
             "hisride_version": __version__,
@@ -140,6 +154,9 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             "warnings": [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
                          for n, why in fl.errors.items()],
             "figures": [p.name for p, _ in figures],
+            "lti": {"n_states": sys_.nstates, "branches": order.branches,
+                    "segments": order.segments, "max_rel_err_mag": order.max_mag,
+                    "max_err_phase_deg": order.max_phase_deg},
         }
         bad = non_finite(results)
         if bad is not None:

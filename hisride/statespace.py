@@ -199,8 +199,11 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
 
     Parameters
     ----------
-    v : Vehicle
-        HIS or conventional car.
+    v : Vehicle or Car
+        HIS or conventional car.  A :class:`~hisride.car.Car` (any corners) is
+        built by :func:`hisride.car.lti.car_lti`: inputs ``xi_<corner>``,
+        ``xidot_<corner>`` (and ``u_<corner>``), the uniform order
+        self-sized; ``road`` must be ``"heights"`` and ``reduce`` False.
     branches, segments : int, optional
         Order of the rational pipe model (see
         :mod:`hisride.hydraulics.rational`): radial-mode branches per pipe,
@@ -282,6 +285,15 @@ def lti(v: Vehicle, branches: int | None = None, segments: int | None = None,
     >>> sys.nstates            # the canonical car meets the bound at 3 branches, 1 segment
     34
     """
+    from .car.params import Car
+    if isinstance(v, Car):
+        from .car.lti import car_lti
+        if road != "heights" or reduce is not False:
+            raise ParameterError("road" if road != "heights" else "reduce",
+                                 road if road != "heights" else reduce,
+                                 "must be 'heights' / False for a corner-form car (the modal "
+                                 "road and the reduced model are half-car features for now)")
+        return car_lti(v, branches, segments, band_hz, actuators, name)
     v = check_vehicle(v)
     name = _system_name(v, name)
     lo, hi = check_band(band_hz, finite="(the band the model is checked over)")

@@ -360,3 +360,12 @@ def test_lti_modes_match_exact_modes(roll_his):
     for m in ex:
         assert ss[m.label].f_hz == pytest.approx(m.f_hz, rel=2e-3)
         assert ss[m.label].zeta == pytest.approx(m.zeta, rel=5e-3)
+
+
+def test_hisride_lti_takes_a_car(roll_his):
+    sys = hisride.lti(roll_his, actuators=True)
+    assert sys.input_labels[-4:] == ["u_fl", "u_fr", "u_rl", "u_rr"]
+    assert "p_fl_lower" in sys.output_labels and "tyre_force_rr" in sys.output_labels
+    for bad in ({"road": "modal"}, {"reduce": True}):
+        with pytest.raises(ParameterError):
+            hisride.lti(roll_his, **bad)

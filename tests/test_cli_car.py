@@ -119,7 +119,8 @@ def test_full_car_report(capsys, his_file, tmp_path):
     assert results["stiffness"]["car"]["warp"] < results["stiffness"]["equivalent_realistic"]["warp"]
     assert results["vehicle_toml"] == his_file.read_text()
     html = (out / "index.html").read_text()
-    assert html.count("<img") == len(results["figures"]) == 5
+    assert html.count("<img") == len(results["figures"]) == 6
+    assert results["lti"]["max_rel_err_mag"] <= 0.01
     assert "issue 11" in html
     # a second run replaces the report; a directory of the user's is refused
     assert run(capsys, "report", "--vehicle", str(his_file), "--out", str(out), "--quiet")[0] == 0
