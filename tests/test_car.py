@@ -52,7 +52,7 @@ def test_two_corner_case_reproduces_the_half_car(k):
     # outputs: bounce, roll, tyre forces, deflections in the same order as the half-car's
     assert output_names(car) == ("bounce_acc", "roll_acc", "tyre_force_left",
                                  "tyre_force_right", "deflection_left", "deflection_right")
-    assert _rel(output_frf(car, FREQS), half_output_frf(v, FREQS)) < 1e-10
+    assert _rel(output_frf(car, FREQS), half_output_frf(v, FREQS)) < 1e-12
 
 
 def test_two_corner_modes_are_the_first_wave_modes():

@@ -122,8 +122,8 @@ def test_full_car_report(capsys, his_file, tmp_path):
     assert html.count("<img") == len(results["figures"]) == 6
     assert results["lti"]["max_rel_err_mag"] <= 0.01
     assert "issue 11" in html
-    # a second run replaces the report; a directory of the user's is refused
-    assert run(capsys, "report", "--vehicle", str(his_file), "--out", str(out), "--quiet")[0] == 0
+    # a directory of the user's is refused (replacing a previous report is the
+    # publication of tests/test_report.py, shared through hisride.publish)
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep")
