@@ -318,6 +318,8 @@ def test_exact_search_finds_the_hydraulic_roots_of_the_lti_model(canon):
     assert wanted
     for m in wanted:
         assert min(abs(x.pole / m.pole - 1) for x in exact.hydraulic) < 5e-3
+    # and only those: the LTI model's faster poles are not searched
+    assert len(exact.hydraulic) == len(wanted)
 
 
 def test_equivalent_newton_polish_recovers_the_closed_form(canon, canon_modes):
@@ -342,6 +344,48 @@ def test_an_unreachable_eigenvalue_tolerance_is_a_convergence_error(canon, canon
     reports the residual each candidate reached instead of returning a car."""
     with pytest.raises(hisride.ConvergenceError, match="residual"):
         hisride.equivalent(canon, "bounce", canon_modes.bounce.pole, tol=1e-30)
+    for tol in (0.0, -1e-12):   # an exact (or negative) tolerance is no tolerance
+        with pytest.raises(hisride.ParameterError, match="tol"):
+            hisride.equivalent(canon, "bounce", canon_modes.bounce.pole, tol=tol)
+
+
+def test_the_equivalent_of_a_conventional_car_is_that_car(canon):
+    """Inverse problem: the conventional car whose bounce eigenvalue equals the
+    bounce eigenvalue of a conventional twin is the twin itself, however soft
+    its spring (0.5 N/m: the body almost floats on its tyres at 0.006 Hz)."""
+    for k, c in ((0.5, 1.0), (2.5e4, 1.5e3)):
+        twin = canon.conventional(k, c)
+        eq = hisride.equivalent(canon, "bounce", hisride.exact_modes(twin).bounce.pole)
+        assert eq.k == pytest.approx(k, rel=1e-8) and eq.c == pytest.approx(c, rel=1e-8)
+
+
+def test_exact_residues_match_a_contour_integral(canon, canon_modes):
+    """Cauchy: the residue of T = D^-1 F at a simple root s_k is
+    (1 / 2 pi j) of the integral of T around a small circle about s_k; the
+    trapezoid rule on 16 points of radius 1e-3 |s_k| converges geometrically."""
+    from hisride.modes import exact_residues
+    from hisride.vehicle import road_forcing
+    for m in canon_modes:
+        r = 1e-3 * abs(m.pole)
+        e = r * np.exp(2j * np.pi * np.arange(16) / 16)
+        t = np.linalg.solve(dynamic_stiffness(canon, m.pole + e), road_forcing(canon, m.pole + e))
+        contour = np.mean(t * e[:, None, None], axis=0)
+        res = exact_residues(canon, [m.pole])[0][0]
+        assert np.abs(res - contour).max() <= 1e-7 * np.abs(contour).max(), m.label
+
+
+def test_effective_mass_is_half_the_second_derivative_of_the_stiffness(canon, canon_modes):
+    """M_eff(s) - M = K_his''(s) / 2, checked against an independent
+    three-point difference along the real direction (K_his is holomorphic)."""
+    from hisride.hydraulics.network import his_stiffness
+    from hisride.mechanics import mass_matrix
+    from hisride.modes.identify import effective_mass
+    for m in canon_modes:
+        s, h = m.pole, 1e-3 * abs(m.pole)
+        k = his_stiffness(canon.hydraulics, canon.body.half_spacing, [s + h, s, s - h])
+        half_second = (k[0] - 2 * k[1] + k[2]) / (2 * h ** 2)
+        added = effective_mass(canon, [s])[0] - mass_matrix(canon)
+        assert np.abs(added - half_second).max() <= 1e-5 * np.abs(half_second).max(), m.label
 
 
 # --------------------------------------------------------------------------
