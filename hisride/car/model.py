@@ -46,11 +46,15 @@ def dynamic_stiffness(car: Car, s) -> np.ndarray:
         Laplace variable [rad/s].
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    m, c, k = mech.mass_matrix(car), mech.damping_matrix(car), mech.stiffness_matrix(car)
-    out = s[:, None, None] ** 2 * m + s[:, None, None] * c + k
+    nd = len(car.dofs)
+    basis = [s ** 2, s, np.ones_like(s)]
+    mats = [mech.mass_matrix(car).reshape(1, -1), mech.damping_matrix(car).reshape(1, -1),
+            mech.stiffness_matrix(car).reshape(1, -1)]
     if car.hydraulics is not None:
-        out = out + graph.his_stiffness(car, s)
-    return out
+        kv, kron = graph.his_factors(car, s)
+        basis, mats = basis + [kv], mats + [kron]
+    # [s^2, s, 1, sZ entries] (n, k) @ [M; C; K; W (x) W] (k, nd^2): one BLAS call
+    return (np.column_stack(basis) @ np.concatenate(mats).astype(complex)).reshape(-1, nd, nd)
 
 
 def road_forcing(car: Car, s) -> np.ndarray:

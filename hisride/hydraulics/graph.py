@@ -75,7 +75,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..car.params import Car, CarHydraulics, Edge, Network, Tap
+from ..car.params import Car, CarHydraulics, Edge, Network, Tap, is_port
 from ..errors import ParameterError
 from ..params import Fluid, Pipe, Valve
 from . import elements as el
@@ -296,6 +296,20 @@ def network_capacitance(net: Network, hyd: CarHydraulics) -> float:
     return float(total + _chamber_capacitance(net, hyd).sum())
 
 
+def signature(net: Network, hyd: CarHydraulics) -> tuple:
+    """A key equal for two networks that differ only in the names of their nodes:
+    nodes numbered in order of first appearance (ports carry their chamber
+    volume instead of their name), edges and taps with their elements.  Two
+    networks with one signature have the same s Z(s), port for port in
+    ``net.ports`` order (junctions-first elimination keeps the port order)."""
+    index = {n: i for i, n in enumerate(net.nodes)}
+    ports = tuple(hyd.cylinder(p.split(".")[0]).volume(p.split(".")[1]) for p in net.ports)
+    edges = tuple((index[e.a], index[e.b], e.elements) for e in net.edges)
+    taps = tuple((index[t.node], t.branch) for t in net.taps)
+    kinds = tuple(is_port(n) for n in net.nodes)
+    return ports, kinds, edges, taps
+
+
 # --------------------------------------------------------------------- nodal analysis
 
 def _edge_over_s(edge: Edge, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray, cache: dict):
@@ -509,8 +523,16 @@ def his_factors(car: Car, s) -> tuple[np.ndarray, np.ndarray]:
         raise ParameterError("car.hydraulics", None, "must be given for his_factors")
     s = _laplace(s)
     hyd, cache, nd = car.hydraulics, {}, len(car.dofs)
-    kv = np.concatenate([network_volume_stiffness(c, hyd, s, cache).reshape(s.size, -1)
-                         for c in hyd.circuits], axis=1)
+    done: dict = {}
+    parts = []
+    for c in hyd.circuits:
+        # Circuits equal up to the names of their nodes (a mirrored pair, e.g. the
+        # two crossed circuits of a roll-plane HIS) have the same s Z: solve once.
+        key = signature(c, hyd)
+        if key not in done:
+            done[key] = network_volume_stiffness(c, hyd, s, cache).reshape(s.size, -1)
+        parts.append(done[key])
+    kv = np.concatenate(parts, axis=1)
     kron = np.concatenate([np.einsum("ia,jb->ijab", wm, wm).reshape(-1, nd * nd)
                            for wm in (displacement_matrix(car, c) for c in hyd.circuits)])
     return kv, kron.astype(complex)
