@@ -149,6 +149,20 @@ def _array(value, path: str, what: str) -> list:
     return value
 
 
+def hydraulics_tables(h) -> tuple[dict, dict]:
+    """The ``[hydraulics]`` table and its ``cylinders`` table, its keys checked
+    (fluid, cylinders, circuits; nothing else), for either file form."""
+    h = _table(h, "hydraulics")
+    for key in h:
+        if key not in ("fluid", "cylinders", "circuits"):
+            raise ParameterError(_join("hydraulics", key), h[key],
+                                 "unknown key; hydraulics has fluid, cylinders, circuits")
+    for key in ("fluid", "cylinders", "circuits"):
+        if key not in h:
+            raise ParameterError(f"hydraulics.{key}", None, "missing; it is required")
+    return h, _table(h["cylinders"], "hydraulics.cylinders")
+
+
 def vehicle_from_dict(data: dict) -> Vehicle:
     """Build a :class:`Vehicle` from the parsed TOML structure (see module doc).
 
@@ -180,15 +194,7 @@ def vehicle_from_dict(data: dict) -> Vehicle:
             raise ParameterError(key, None, "missing; it is required")
     hyd = None
     if "hydraulics" in data:
-        h = _table(data["hydraulics"], "hydraulics")
-        for key in h:
-            if key not in ("fluid", "cylinders", "circuits"):
-                raise ParameterError(_join("hydraulics", key), h[key],
-                                     "unknown key; hydraulics has fluid, cylinders, circuits")
-        for key in ("fluid", "cylinders", "circuits"):
-            if key not in h:
-                raise ParameterError(f"hydraulics.{key}", None, "missing; it is required")
-        cyl = _table(h["cylinders"], "hydraulics.cylinders")
+        h, cyl = hydraulics_tables(data["hydraulics"])
         if set(cyl) != {"left", "right"}:
             raise ParameterError("hydraulics.cylinders", sorted(cyl),
                                  "must have exactly the tables 'left' and 'right'")

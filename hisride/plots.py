@@ -13,7 +13,7 @@ import numpy as np
 from .mechanics import DOFS
 
 __all__ = ["plot_displacement_frf", "save", "VEHICLE_STYLE", "plot_stiffness_bars",
-           "plot_dynamic_stiffness", "plot_corner_frf", "plot_mode_shapes"]
+           "plot_dynamic_stiffness", "plot_corner_frf", "plot_mode_shapes", "plot_root_map"]
 
 #: Line styles of the three vehicles of the study.
 VEHICLE_STYLE = {
@@ -198,12 +198,45 @@ def plot_pole_map(systems: dict, modes: dict | None = None, fmax_hz: float = 30.
     ax.set_xlim(1.15 * min(allp.real.min(), -1.0), 0.05 * abs(allp.real.min()) + 0.5)
     top = min(fmax_hz, 1.25 * max(np.abs(allp.imag).max() / (2 * np.pi), 1.0))
     ax.set_ylim(-top, top)
+    _s_plane(ax, "Poles of the LTI models")
+    return fig, ax
+
+
+def _s_plane(ax, title: str) -> None:
     ax.axvline(0, color="k", lw=0.8)
     ax.set_xlabel("Re s [1/s]")
     ax.set_ylabel("Im s / 2 pi [Hz]")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    ax.set_title("Poles of the LTI models")
+    ax.set_title(title)
+
+
+def plot_root_map(all_modes: dict, fmax_hz: float = 30.0):
+    """Exact roots of several cars in the s-plane, structural modes labelled.
+
+    Parameters
+    ----------
+    all_modes : dict
+        {car name: Modes or CarModes} (:func:`hisride.exact_modes`); the
+        other roots below 1.5 ``fmax_hz`` are marked too.
+    fmax_hz : float
+
+    Returns
+    -------
+    fig, ax
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    for name, modes in all_modes.items():
+        st = style(name)
+        p = np.array([m.pole for m in modes] + [m.pole for m in modes.extra
+                                                  if abs(m.pole) <= 2 * np.pi * 1.5 * fmax_hz])
+        ax.plot(p.real, p.imag / (2 * np.pi), "x", color=st.get("color"), label=st["label"],
+                ms=7, mew=1.5)
+        for m in modes:
+            ax.annotate(m.label, (m.pole.real, m.pole.imag / (2 * np.pi)), fontsize=7,
+                        xytext=(4, 4), textcoords="offset points", color=st.get("color"))
+    _s_plane(ax, "Exact roots of det D(s)")
     return fig, ax
 
 

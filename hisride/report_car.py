@@ -33,7 +33,7 @@ from .car.stiffness import STIFFNESS_UNITS, dynamic_stiffness_table, stiffness
 from .errors import ModelError
 from .modes.car_fleet import car_fleet
 from .plots import (plot_bode_overlay, plot_corner_frf, plot_dynamic_stiffness,
-                    plot_mode_shapes, plot_stiffness_bars, save, style)
+                    plot_mode_shapes, plot_root_map, plot_stiffness_bars, save)
 from .publish import MARKER, _discard, _prepare_out, _publish, _write_marker
 from .report import Report, _Doc, _Progress
 from .summary import non_finite, with_missing
@@ -52,28 +52,6 @@ def car_report_files() -> tuple:
     return tuple(sorted({"index.md", "index.html", "results.json", "frf_corners.png",
                          "stiffness.png", "dynamic_stiffness.png", "mode_shapes.png",
                          "pole_map.png", "bode_exact_vs_lti.png"}))
-
-
-def _pole_map(all_modes: dict, fmax_hz: float):
-    from .plots import _pyplot
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
-    for name, modes in all_modes.items():
-        st = style(name)
-        p = np.array([m.pole for m in modes] + [m.pole for m in modes.extra
-                                                  if abs(m.pole) <= 2 * np.pi * 1.5 * fmax_hz])
-        ax.plot(p.real, p.imag / (2 * np.pi), "x", color=st.get("color"), label=st["label"],
-                ms=7, mew=1.5)
-        for m in modes:
-            ax.annotate(m.label, (m.pole.real, m.pole.imag / (2 * np.pi)), fontsize=7,
-                        xytext=(4, 4), textcoords="offset points", color=st.get("color"))
-    ax.axvline(0, color="k", lw=0.8)
-    ax.set_xlabel("Re s [1/s]")
-    ax.set_ylabel("Im s / 2 pi [Hz]")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    ax.set_title("Exact roots of det D(s)")
-    return fig, ax
 
 
 def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool = False,
@@ -125,7 +103,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
                         "Dynamic stiffness |k(j omega)|"))
         fig, _ = plot_mode_shapes(car, fl.modes)
         figures.append((save(fig, tmp / "mode_shapes.png"), f"Mode shapes of the {subject} car"))
-        fig, _ = _pole_map(all_modes, band[1])
+        fig, _ = plot_root_map(all_modes, band[1])
         figures.append((save(fig, tmp / "pole_map.png"), "Exact roots of every car"))
         from .car.lti import car_lti, car_lti_order
         order = car_lti_order(car, band)

@@ -31,7 +31,7 @@ from importlib import resources
 
 from ..errors import ParameterError
 from ..io import (_array, _build, _check_depth, _element, _fmt, _inline, _join, _section, _table,
-                  read_vehicle_text, vehicle_from_dict, vehicle_to_toml)
+                  hydraulics_tables, read_vehicle_text, vehicle_from_dict, vehicle_to_toml)
 from ..io import _check_structure
 from ..params import Accumulator, Branch, Cylinder, Fluid, Vehicle, _check_name
 from .params import (MAX_CORNERS, AntiRollBar, Car, CarBody, CarCorner, CarHydraulics, Edge,
@@ -113,15 +113,7 @@ def _graph(c: dict, p: str) -> Network:
 
 
 def _hydraulics(h, corners) -> CarHydraulics:
-    h = _table(h, "hydraulics")
-    for key in h:
-        if key not in ("fluid", "cylinders", "circuits"):
-            raise ParameterError(_join("hydraulics", key), h[key],
-                                 "unknown key; hydraulics has fluid, cylinders, circuits")
-    for key in ("fluid", "cylinders", "circuits"):
-        if key not in h:
-            raise ParameterError(f"hydraulics.{key}", None, "missing; it is required")
-    cyl = _table(h["cylinders"], "hydraulics.cylinders")
+    h, cyl = hydraulics_tables(h)
     cylinders = []
     for name, data in cyl.items():
         if name not in corners:
