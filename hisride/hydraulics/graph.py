@@ -367,6 +367,39 @@ def _eliminate(w: np.ndarray, u: np.ndarray, k: int):
     return d, l
 
 
+def port_volume_stiffness(w: np.ndarray, u: np.ndarray, nj: int) -> np.ndarray:
+    """(Y_P / s)^-1 from the Laplacian-plus-shunt form of Y_N / s (in place).
+
+    ``w`` (N, N, n) weights in the strict upper triangle, ``u`` (N, n) row sums,
+    the first ``nj`` nodes junctions: they are eliminated (the Schur complement),
+    the ports factored as Y_P / s = L D L^T and s Z = L^-T D^-1 L^-1 returned,
+    shape (n, P, P), complex symmetric.
+    """
+    n = w.shape[-1]
+    for k in range(nj):                                  # the Schur complement
+        _eliminate(w, u, k)
+    ports = w.shape[0] - nj
+    # Y_P / s = L D L^T (L unit lower, L_ik = -l_ik); x holds the rows of L^-1:
+    # row i = e_i + sum_{k<i} l_ik (row k).
+    x = np.zeros((ports, ports, n), dtype=complex)
+    out = np.zeros((ports, ports, n), dtype=complex)
+    for m in range(ports):
+        k = nj + m
+        x[m, m] += 1.0
+        if m + 1 < ports:
+            d, l = _eliminate(w, u, k)
+            # row m of L^-1 is zero beyond column m
+            x[m + 1:, :m + 1] += l[:, None] * x[None, m, :m + 1]
+        else:
+            d = u[k]
+        xd = x[m, :m + 1] * (1.0 / d)
+        for i in range(m + 1):                           # L^-T D^-1 L^-1, upper half
+            out[i, i:m + 1] += xd[i] * x[m, i:m + 1]
+    for i in range(ports):
+        out[i + 1:, i] = out[i, i + 1:]                  # complex symmetric
+    return np.ascontiguousarray(out.transpose(2, 0, 1))
+
+
 def network_volume_stiffness(net: Network, hyd: CarHydraulics, s,
                              cache: dict | None = None) -> np.ndarray:
     """s Z(s) of a network: port pressures per volume pushed in [Pa/m^3].
@@ -411,28 +444,7 @@ def network_volume_stiffness(net: Network, hyd: CarHydraulics, s,
     s = _laplace(s)
     cache = {} if cache is None else cache
     w, u, nj = _nodal(net, hyd, s, cache)
-    for k in range(nj):                                  # the Schur complement
-        _eliminate(w, u, k)
-    ports = w.shape[0] - nj
-    # Y_P / s = L D L^T (L unit lower, L_ik = -l_ik); x holds the rows of L^-1:
-    # row i = e_i + sum_{k<i} l_ik (row k).
-    x = np.zeros((ports, ports, s.size), dtype=complex)
-    out = np.zeros((ports, ports, s.size), dtype=complex)
-    for m in range(ports):
-        k = nj + m
-        x[m, m] += 1.0
-        if m + 1 < ports:
-            d, l = _eliminate(w, u, k)
-            # row m of L^-1 is zero beyond column m
-            x[m + 1:, :m + 1] += l[:, None] * x[None, m, :m + 1]
-        else:
-            d = u[k]
-        xd = x[m, :m + 1] * (1.0 / d)
-        for i in range(m + 1):                           # L^-T D^-1 L^-1, upper half
-            out[i, i:m + 1] += xd[i] * x[m, i:m + 1]
-    for i in range(ports):
-        out[i + 1:, i] = out[i, i + 1:]                  # complex symmetric
-    out = np.ascontiguousarray(out.transpose(2, 0, 1))
+    out = port_volume_stiffness(w, u, nj)
     zero = s == 0
     if np.any(zero):
         out[zero] = 1.0 / network_capacitance(net, hyd)

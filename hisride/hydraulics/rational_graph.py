@@ -286,7 +286,7 @@ def graph_volume_stiffness(net: GraphNetwork, hyd: CarHydraulics, s,
     inner = [i for i in range(len(caps)) if i not in set(ports)]
     order = inner + ports
     where = {node: k for k, node in enumerate(order)}
-    size, nj, nports = len(order), len(inner), len(ports)
+    size, nj = len(order), len(inner)
     zero = s == 0
     s_safe = np.where(zero, 1.0, s)
     w = np.zeros((size, size, s.size), dtype=complex)
@@ -302,25 +302,7 @@ def graph_volume_stiffness(net: GraphNetwork, hyd: CarHydraulics, s,
         add(i, j, 1.0 / (s_safe * r))
     for i, j, lk, rk in lumped.banks:
         add(i, j, 1.0 / (s_safe * (s_safe * lk + rk)))
-    for k in range(nj):                                   # the Schur complement
-        graph._eliminate(w, u, k)
-    # Y_P / s = L D L^T: s Z = L^-T D^-1 L^-1 (as graph.network_volume_stiffness)
-    x = np.zeros((nports, nports, s.size), dtype=complex)
-    out = np.zeros((nports, nports, s.size), dtype=complex)
-    for m in range(nports):
-        k = nj + m
-        x[m, m] += 1.0
-        if m + 1 < nports:
-            d, lk = graph._eliminate(w, u, k)
-            x[m + 1:, :m + 1] += lk[:, None] * x[None, m, :m + 1]
-        else:
-            d = u[k]
-        xd = x[m, :m + 1] * (1.0 / d)
-        for i in range(m + 1):
-            out[i, i:m + 1] += xd[i] * x[m, i:m + 1]
-    for i in range(nports):
-        out[i + 1:, i] = out[i, i + 1:]
-    out = np.ascontiguousarray(out.transpose(2, 0, 1))
+    out = graph.port_volume_stiffness(w, u, nj)     # as graph.network_volume_stiffness
     if np.any(zero):
         out[zero] = 1.0 / caps.sum()
     return out
