@@ -96,6 +96,17 @@ def test_identical_tracks_excite_no_roll_and_carry_the_whole_psd():
     assert np.all(np.abs(10 * np.log10(psd / target)) < 0.05)
 
 
+def test_roughness_range_is_closed_and_records_need_four_samples():
+    """Road.c lies in (0, C_MAX]: the roughest road accepted is C_MAX itself,
+    just above is refused; a profile needs at least 4 samples (duration * fs)."""
+    assert hisride.Road(c=rd.C_MAX).c == rd.C_MAX
+    for bad in (rd.C_MAX * 1.01, 0.0):
+        with pytest.raises(hisride.ParameterError, match="Road.c"):
+            hisride.Road(c=bad)
+    with pytest.raises(hisride.ParameterError, match="4 samples"):
+        rd.profiles(hisride.Road(), 1.5, 10.0, 0.1, 29.0, np.random.default_rng(0))
+
+
 def test_speed_range_is_closed():
     """SPEED_RANGE is a closed interval: both ends accepted, just outside refused."""
     lo, hi = rd.SPEED_RANGE
