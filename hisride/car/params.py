@@ -45,10 +45,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import ParameterError
 from ..params import (CHAMBERS, MAX_ELEMENTS, Branch, Circuit, Cylinder, Fluid, Hydraulics, Pipe,
                       Valve, Vehicle, _check_name, _instance, _number, _sequence, _shown,
                       safe_name)
+from .mechanics import geometry
 
 __all__ = ["CarBody", "CarCorner", "AntiRollBar", "Edge", "Tap", "Network", "CarHydraulics",
            "Car", "MAX_CORNERS", "MAX_NODES", "from_vehicle"]
@@ -455,8 +458,6 @@ class Car:
                 if corner not in names:
                     raise ParameterError("hydraulics.cylinders", corner,
                                          f"must name corners of the car ({', '.join(names)})")
-        import numpy as np
-        from .mechanics import geometry
         g = geometry(self)
         if np.linalg.matrix_rank(g) < g.shape[1]:
             raise ParameterError("Car.corners", [(c.name, c.x, c.y) for c in self.corners],
