@@ -472,7 +472,8 @@ def test_mechanical_block_outputs_obey_the_kinematics(canon):
     """In the frequency domain the rates are s times the positions and the body
     accelerations s^2 times them: bounce_acc = s^2 y, roll_acc = s^2 theta,
     ydot = s y, and the body points above the struts move at
-    ydot_bl/br = s (y +- b theta), for every input (road, strut and actuator forces)."""
+    ydot_bl/br = s (y +- b theta), for every input (road, strut and actuator
+    forces); the tyre forces are (k_t + s c_t) (xi - y_w)."""
     from hisride.mechanics import mechanical_block
     blk = mechanical_block(canon)
     out = list(blk.output_labels)
@@ -493,3 +494,45 @@ def test_mechanical_block_outputs_obey_the_kinematics(canon):
         same(row["ydot"], s * row["y"])
         same(row["ydot_bl"], s * (row["y"] + b * row["theta"]))
         same(row["ydot_br"], s * (row["y"] - b * row["theta"]))
+        # tyre force (positive = more compression) = (k_t + s c_t) (xi - y_w): for
+        # a road height xi_l with its rate s xi_l, and for the strut/actuator forces
+        for side, corner in (("left", canon.left), ("right", canon.right)):
+            tyre = corner.tyre_stiffness + s * corner.tyre_damping
+            i, j = (blk.input_labels.index(f"{n}_{side[0]}") for n in ("xi", "xidot"))
+            f_row, y_row = row[f"tyre_force_{side}"], row[f"y_w{side[0]}"]
+            assert f_row[i] + s * f_row[j] == pytest.approx(tyre * (1 - y_row[i] - s * y_row[j]),
+                                                            rel=1e-9)
+            forces = [blk.input_labels.index(n) for n in ("F_l", "F_r", "u_l", "u_r")]
+            np.testing.assert_allclose(f_row[forces], -tyre * y_row[forces], rtol=1e-9)
+
+
+def test_rational_pipe_keeps_its_volume_and_resistance_for_any_number_of_sections(canon):
+    """However many Pi-sections N a pipe is lumped into, at rest it holds its
+    whole volume's compressibility, c / s -> A L / beta, and the Poiseuille
+    resistance of its whole length, b -> 8 mu L / (pi r^4); and it stays
+    reciprocal, a d - b c = 1."""
+    from hisride.hydraulics import rational
+    fluid = canon.hydraulics.fluid
+    pipe = hisride.Pipe(2.0, 0.012)
+    s = np.array([1e-3j])
+    for n in (1, 2, 3, 5):
+        a, b, c, d = rational.pipe_chain(pipe, fluid, s, segments=n)
+        np.testing.assert_allclose((c / s).real, pipe.area * pipe.length / fluid.bulk_modulus,
+                                   rtol=1e-9)
+        np.testing.assert_allclose(b.real, 8 * fluid.dynamic_viscosity * pipe.length
+                                   / (np.pi * pipe.radius ** 4), rtol=1e-6)
+        np.testing.assert_allclose(a * d - b * c, 1.0, atol=1e-12)
+
+
+def test_full_band_ride_mean_squares_add_over_bands(canon):
+    """A ride system built for the full band (0, inf) (its own LTI model):
+    mean squares are additive over frequency, MS(0, 20) + MS(20, inf) =
+    MS(0, inf), and the 0-20 Hz band carries most of each."""
+    import math
+    from hisride.ride import ride_system, rms_h2
+    sys = ride_system(canon, hisride.Road(), 20.0, band_hz=(0.0, math.inf))
+    full, low, high = (rms_h2(sys, band) for band in ((0.0, math.inf), (0.0, 20.0),
+                                                      (20.0, math.inf)))
+    for key in full:
+        assert full[key] ** 2 == pytest.approx(low[key] ** 2 + high[key] ** 2, rel=1e-9), key
+        assert low[key] > 0.9 * full[key], key
