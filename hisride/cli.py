@@ -107,7 +107,7 @@ def _half_car(v, args):
     if not isinstance(v, Vehicle):
         raise ParameterError("--vehicle", args.vehicle,
                              f"is a corner-form car; '{args.command}' takes half-car files "
-                             "for now (full cars: modes, frf, check, stiffness, report, vehicle)")
+                             "for now (full cars: modes, frf, check, rms, stiffness, report, vehicle)")
     return v
 
 
@@ -414,6 +414,38 @@ def _rms_error(args, road, speed, path) -> str:
             "can represent")
 
 
+def _print_rms(data, band, method, road) -> None:
+    print(f"RMS over {band[0]:g}-{band[1]:g} Hz by {method}; road c = {road.c:g}, "
+          f"w = {road.w:g}, {road.sided}-sided")
+    keys = list(next(iter(next(iter(data["vehicles"].values())).values())))
+    print(f"{'vehicle':<22} {'V [m/s]':>7} " + " ".join(f"{k:>16}" for k in keys))
+    for name, per in data["vehicles"].items():
+        for sp, vals in per.items():
+            print(f"{name:<22} {sp:>7} " + " ".join(f"{vals[k]:16.5g}" for k in keys))
+
+
+def _car_rms(args, car, road, speeds, band) -> int:
+    from .car.ride import car_rms_table
+    from .modes.car_fleet import car_fleet
+    if args.method != "quadrature":
+        raise ParameterError("--method", args.method, "must be 'quadrature' for a corner-form "
+                             "car (H2 with the exact axle delay is issue 11's next step)")
+    if not math.isfinite(band[1]):
+        raise ParameterError("--band", args.band, "must be finite for quadrature")
+    fl = car_fleet(car)
+    for name, why in fl.errors.items():
+        _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+    vehicles = car_rms_table(fl.cars, road, speeds, band)
+    data = {"band_hz": list(band), "method": "quadrature", "road": road.as_dict(),
+            "vehicles": vehicles}
+    _check_finite(data, "RMS")
+    if args.json:
+        _dump(dict(data, vehicles=with_missing(vehicles, fl.errors)))
+        return 0
+    _print_rms(data, band, "quadrature", road)
+    return 0
+
+
 def _cmd_rms(args) -> int:
     from .ride import rms_table
     band = _band(args.band)
@@ -425,6 +457,9 @@ def _cmd_rms(args) -> int:
         raise ParameterError("--speed", ",".join(f"{s:g}" for s in speeds),
                              "must be distinct speeds [m/s]")
     road = _road(args)
+    v = _any_vehicle(args)
+    if not isinstance(v, Vehicle):
+        return _car_rms(args, v, road, speeds, band)
     fl = _fleet(args)
     table = rms_table(fl.vehicles, road, speeds, band, method=args.method,
                       resonances=fl.resonances())
@@ -438,13 +473,7 @@ def _cmd_rms(args) -> int:
     if args.json:
         _dump(dict(data, vehicles=with_missing(data["vehicles"], missing_equivalents(fl))))
         return 0
-    print(f"RMS over {band[0]:g}-{band[1]:g} Hz by {args.method}; road c = {road.c:g}, "
-          f"w = {road.w:g}, {road.sided}-sided")
-    keys = list(next(iter(next(iter(data["vehicles"].values())).values())))
-    print(f"{'vehicle':<18} {'V [m/s]':>7} " + " ".join(f"{k:>16}" for k in keys))
-    for name, per in data["vehicles"].items():
-        for sp, vals in per.items():
-            print(f"{name:<18} {sp:>7} " + " ".join(f"{vals[k]:16.5g}" for k in keys))
+    _print_rms(data, band, args.method, road)
     return 0
 
 
@@ -482,7 +511,8 @@ def _cmd_report(args) -> int:
         vehicle, text = typical(), None
     if not isinstance(vehicle, Vehicle):
         from .report_car import build_car_report
-        rep = build_car_report(vehicle, args.out, band, quiet=args.quiet, vehicle_text=text)
+        rep = build_car_report(vehicle, args.out, band, quiet=args.quiet, vehicle_text=text,
+                               speeds=speeds)
         for line in rep.results["warnings"]:
             _warn(line)
         print(rep.results["ride"])

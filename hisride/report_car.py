@@ -41,10 +41,11 @@ from .vehicle import check_band
 
 __all__ = ["build_car_report", "car_report_files", "RIDE_PENDING"]
 
-#: What the report says in place of ride results until issue 11 lands.
-RIDE_PENDING = ("Ride under a random road is not in this report yet: the four-wheel road "
-                "with wheelbase filtering arrives with wave 2 · 4/6 (issue 11). For now the "
-                "report shows modes, equivalents, stiffness and FRFs.")
+#: What the report says of the parts of full-car ride still to come (issue 11).
+RIDE_PENDING = ("Ride here is by adaptive quadrature of the exact model on the four-wheel "
+                "road (wheelbase delay and lateral coherence); RMS by H2 with the exact axle "
+                "delay, the wheelbase-filtering figure and the response-PSD figures arrive "
+                "with wave 2 · 4/6 (issue 11).")
 
 
 def car_report_files() -> tuple:
@@ -55,7 +56,7 @@ def car_report_files() -> tuple:
 
 
 def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool = False,
-                     vehicle_text: str | None = None) -> Report:
+                     vehicle_text: str | None = None, speeds=(10.0, 30.0), road=None) -> Report:
     """Write the report of a corner-form car into ``out`` (module docstring).
 
     Parameters
@@ -69,19 +70,27 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         No progress lines on stderr.
     vehicle_text : str, optional
         The vehicle file's text for ``results.json`` (default: the car's TOML).
+    speeds : sequence of float
+        Speeds of the ride table [m/s].
+    road : Road, optional
+        Default: the seed paper's average road.
 
     Returns
     -------
     Report
     """
     t0 = time.perf_counter()
+    from .ride import check_road, check_speeds
+    from .road import Road
     check_car(car)
     band = check_band(band_hz, finite="for the report")
+    speeds = check_speeds(speeds)
+    road = check_road(Road() if road is None else road)
     planned = car_report_files()
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(4, quiet)
+        progress = _Progress(5, quiet)
         fl = car_fleet(car)
         cars = fl.cars
         subject = next(iter(cars))
@@ -92,6 +101,9 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         f = np.linspace(0.0, band[1], 401)
         dyn = {n: dynamic_stiffness_table(c, f) for n, c in cars.items()}
         progress("stiffness tables")
+        from .car.ride import car_rms_table
+        rms = car_rms_table(cars, road, speeds, band)
+        progress("RMS by quadrature of the exact model on the four-wheel road")
         figures = []
         fig, _ = plot_corner_frf(f, {n: frf(c, f) for n, c in cars.items()}, car)
         figures.append((save(fig, tmp / "frf_corners.png"),
@@ -129,6 +141,10 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             "stiffness": with_missing(tables, fl.errors),
             "stiffness_units": {k: STIFFNESS_UNITS[k] for k in tables["car"]},
             "ride": RIDE_PENDING,
+            "speeds_m_s": list(speeds),
+            "road": road.as_dict(),
+            "rms": {"quadrature": {"band_hz": list(band),
+                                   "vehicles": with_missing(rms, fl.errors)}},
             "warnings": [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
                          for n, why in fl.errors.items()],
             "figures": [p.name for p, _ in figures],
@@ -141,7 +157,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             raise ModelError(f"non-finite result in {bad} (results.json); nothing was written")
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
-        doc = _document(car, fl, all_modes, tables, figures)
+        doc = _document(car, fl, all_modes, tables, figures, rms)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {car.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json")
@@ -154,7 +170,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     return Report(shown, files, results, time.perf_counter() - t0)
 
 
-def _document(car, fl, all_modes, tables, figures) -> _Doc:
+def _document(car, fl, all_modes, tables, figures, rms) -> _Doc:
     d = _Doc()
     d.h(1, f"hisride report: {car.name}")
     d.p(f"{len(car.corners)} corners ({', '.join(car.corner_names)}); DOFs "
@@ -180,6 +196,11 @@ def _document(car, fl, all_modes, tables, figures) -> _Doc:
     keys = list(next(iter(tables.values())))
     d.table(["car"] + [f"{k} [{STIFFNESS_UNITS[k]}]" for k in keys],
             [[n] + [f"{t[k]:.6g}" for k in keys] for n, t in tables.items()])
+    d.h(2, "Ride (RMS by quadrature of the exact model, four-wheel road)")
+    keys = list(next(iter(next(iter(rms.values())).values())))
+    d.table(["car", "V [m/s]"] + keys,
+            [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in rms.items()
+             for sp, vals in per.items()])
     d.h(2, "Figures")
     for path, caption in figures:
         d.img(path, caption)

@@ -85,10 +85,12 @@ def test_conventional_corner_file_in_the_commands_that_take_it(capsys, tmp_path)
     # the commands that still take half-cars only say so in one line, status 2
     code, out, _ = run(capsys, "check", "--vehicle", str(path), "--json")
     assert code == 0 and json.loads(out)["max_rel_err_mag"] == pytest.approx(0.0, abs=1e-9)
-    for argv in (["rms"],):
-        code, out, err = run(capsys, *argv, "--vehicle", str(path))
-        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, argv
-        assert "corner-form" in err
+    code, out, _ = run(capsys, "rms", "--vehicle", str(path), "--speed", "20", "--json")
+    assert code == 0 and set(json.loads(out)["vehicles"]) == {"car"}
+    # H2 with the exact axle delay is not built yet: one line, status 2
+    code, out, err = run(capsys, "rms", "--vehicle", str(path), "--method", "h2")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "corner-form" in err
 
 
 def test_half_car_stiffness_json(capsys):
@@ -118,6 +120,8 @@ def test_full_car_report(capsys, his_file, tmp_path):
     assert set(results["modes"]["his"]) == BODY | HOPS
     assert results["stiffness"]["car"]["warp"] < results["stiffness"]["equivalent_realistic"]["warp"]
     assert results["vehicle_toml"] == his_file.read_text()
+    ride = results["rms"]["quadrature"]["vehicles"]
+    assert set(ride["his"]) == {"10", "30"} and "pitch_acc_we" in ride["his"]["10"]
     html = (out / "index.html").read_text()
     assert html.count("<img") == len(results["figures"]) == 6
     assert results["lti"]["max_rel_err_mag"] <= 0.01

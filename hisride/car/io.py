@@ -8,6 +8,8 @@ The corner form (every number SI; ISO 8855 axes: x forward, y left, z up)::
                                 tyre_damping, spring_stiffness, damper
     [[anti_roll_bars]]          corners = ["fl", "fr"], stiffness (N/m:
                                 1/2 k (e_a - e_b)^2, e = strut extensions)
+    [[body_points]]             name, x, y (m): points whose vertical
+                                acceleration is a ride output (a seat)
     [hydraulics.fluid]          density, viscosity, bulk_modulus
     [hydraulics.cylinders.<corner>]   bore, rod, volume_lower, volume_upper
     [[hydraulics.circuits]]     name, and either a chain
@@ -34,8 +36,8 @@ from ..io import (_array, _build, _check_depth, _element, _fmt, _inline, _join, 
                   hydraulics_tables, read_vehicle_text, vehicle_from_dict, vehicle_to_toml)
 from ..io import _check_structure
 from ..params import Accumulator, Branch, Cylinder, Fluid, Vehicle, _check_name
-from .params import (MAX_CORNERS, AntiRollBar, Car, CarBody, CarCorner, CarHydraulics, Edge,
-                     Network, Tap)
+from .params import (MAX_CORNERS, AntiRollBar, BodyPoint, Car, CarBody, CarCorner,
+                     CarHydraulics, Edge, Network, Tap)
 
 import sys
 
@@ -152,7 +154,7 @@ def car_from_dict(data: dict) -> Car:
     """Build a :class:`Car` from a parsed corner-form file (module docstring)."""
     data = _table(data, "")
     _check_depth(data)
-    allowed = {"name", "body", "corners", "anti_roll_bars", "hydraulics"}
+    allowed = {"name", "body", "corners", "anti_roll_bars", "hydraulics", "body_points"}
     for key in data:
         if key not in allowed:
             raise ParameterError(_join("", key), data[key],
@@ -175,8 +177,12 @@ def car_from_dict(data: dict) -> Car:
         if n in names[:i]:
             raise ParameterError(f"corners[{i}].name", n, "must be unique")
     hyd = _hydraulics(data["hydraulics"], names) if "hydraulics" in data else None
+    points = tuple(_build(BodyPoint, p, f"body_points[{i}]")
+                   for i, p in enumerate(_array(data.get("body_points", []), "body_points",
+                                                "body points")))
     try:
-        return Car(data["name"], _build(CarBody, data["body"], "body"), corners, bars, hyd)
+        return Car(data["name"], _build(CarBody, data["body"], "body"), corners, bars, hyd,
+                   points)
     except ParameterError as err:
         field = err.field[4:] if err.field.startswith("Car.") else err.field
         raise ParameterError(field, err.value, err.allowed) from None
@@ -258,6 +264,10 @@ def car_to_toml(car: Car, comments: bool = True) -> str:
                   "corners = [" + ", ".join(_fmt(x) for x in bar.corners) + "]",
                   f"stiffness = {_fmt(bar.stiffness)}" + ("  # N/m per m of e_a - e_b"
                                                           if comments else "")]
+    for pt in car.body_points:
+        lines += ["", "[[body_points]]", f"name = {_fmt(pt.name)}",
+                  f"x = {_fmt(pt.x)}" + ("  # m, forward of the CG" if comments else ""),
+                  f"y = {_fmt(pt.y)}" + ("  # m, left of the CG" if comments else "")]
     h = car.hydraulics
     if h is not None:
         _section(lines, "hydraulics.fluid", h.fluid, comments)

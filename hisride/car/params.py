@@ -53,7 +53,8 @@ from ..params import (CHAMBERS, MAX_ELEMENTS, Branch, Circuit, Cylinder, Fluid, 
                       safe_name)
 from .mechanics import geometry
 
-__all__ = ["CarBody", "CarCorner", "AntiRollBar", "Edge", "Tap", "Network", "CarHydraulics",
+__all__ = ["CarBody", "CarCorner", "AntiRollBar", "BodyPoint", "Edge", "Tap", "Network",
+           "CarHydraulics",
            "Car", "MAX_CORNERS", "MAX_NODES", "from_vehicle"]
 
 #: Most corners of one car.
@@ -181,6 +182,32 @@ def _node(where: str, value) -> str:
 def is_port(node: str) -> bool:
     """True for a chamber port ``"<corner>.<chamber>"``, False for a junction."""
     return "." in node
+
+
+@dataclass(frozen=True)
+class BodyPoint:
+    """A named point of the body (e.g. a driver's seat) whose vertical
+    acceleration z + y theta - x phi is a ride output.
+
+    Attributes
+    ----------
+    name : str
+        An identifier, unique among the car's body points.
+    x, y : float
+        Position forward and left of the CG [m].
+    """
+
+    name: str
+    x: float
+    y: float
+
+    def __post_init__(self):
+        _ident("BodyPoint.name", self.name)
+        for name in ("x", "y"):
+            _number(self, name, unit="m", positive=False)
+            if abs(getattr(self, name)) > 1e3:
+                raise ParameterError(f"BodyPoint.{name}", getattr(self, name),
+                                     "must be a finite number in [-1000, 1000] m")
 
 
 @dataclass(frozen=True)
@@ -417,6 +444,9 @@ class Car:
         a roll/pitch DOF only where the corners are spread).
     anti_roll_bars : tuple of AntiRollBar
     hydraulics : CarHydraulics or None
+    body_points : tuple of BodyPoint
+        Points whose vertical acceleration the ride analysis reports
+        (``point_acc_wk_<name>``).
     """
 
     name: str
@@ -424,6 +454,7 @@ class Car:
     corners: tuple
     anti_roll_bars: tuple = ()
     hydraulics: CarHydraulics | None = None
+    body_points: tuple = ()
 
     def __post_init__(self):
         _check_name("Car.name", self.name)
@@ -452,6 +483,14 @@ class Car:
                 if c not in names:
                     raise ParameterError(f"anti_roll_bars[{i}].corners", c,
                                          f"must name corners of the car ({', '.join(names)})")
+        _sequence(self, "body_points", "BodyPoints", MAX_CORNERS)
+        seen = set()
+        for i, pt in enumerate(self.body_points):
+            if not isinstance(pt, BodyPoint):
+                raise ParameterError(f"Car.body_points[{i}]", pt, "must be a BodyPoint")
+            if pt.name in seen:
+                raise ParameterError(f"Car.body_points[{i}].name", pt.name, "must be unique")
+            seen.add(pt.name)
         if self.hydraulics is not None:
             _instance(self, "hydraulics", CarHydraulics)
             for corner, _ in self.hydraulics.cylinders:

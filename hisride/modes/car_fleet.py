@@ -64,7 +64,8 @@ class CarEquivalent:
 
 def _conventional(car: Car, k: float, c: float, bars=(), suffix="conventional") -> Car:
     corners = tuple(replace(x, spring_stiffness=k, damper=c) for x in car.corners)
-    return Car(car.name[:48] + "-" + suffix, car.body, corners, tuple(bars), None)
+    return Car(car.name[:48] + "-" + suffix, car.body, corners, tuple(bars), None,
+               car.body_points)
 
 
 def _corner_static(car: Car) -> float:

@@ -1,0 +1,173 @@
+"""Ride of any car on a random road: the road under every corner, response
+PSDs and RMS by adaptive quadrature of the exact model.
+
+The road under corners i and j (issue 11's four-wheel road): with G the
+single-track one-sided spatial PSD (:class:`hisride.Road`) and kappa = f / V,
+
+    S_ij(f) = G(kappa) / V * coh(d_ij, kappa) * exp(-j 2 pi kappa (x_j - x_i)),
+
+d_ij = |y_i - y_j| the lateral offset of the two wheel paths, coh the road's
+lateral coherence (:func:`hisride.road.track_coherence`: isotropic, full or
+none; 1 on one path, d = 0) and x_j - x_i the longitudinal offset: a rear
+wheel on the front wheel's path sees its road (x_f - x_r) / V later,
+xi_r(t) = xi_f(t - (x_f - x_r) / V) (wheelbase filtering).  The half-car is
+the case of no longitudinal offsets (its numbers do not change).
+
+Response PSDs are S_y = H S H^H (H the exact output FRFs of
+:mod:`hisride.car.model`, one row per output, one column per corner); the
+outputs are :data:`car_rms_keys` of the car:
+
+* ``bounce_acc_wk`` [m/s^2] (ISO 2631-1 Wk on the heave acceleration),
+  ``roll_acc_we``, ``pitch_acc_we`` [rad/s^2] (We), and the unweighted
+  ``bounce_acc``, ``roll_acc``, ``pitch_acc`` (the body DOFs the car has);
+* ``tyre_force_<corner>`` [N], ``deflection_<corner>`` [m];
+* ``point_acc_wk_<name>`` [m/s^2]: the Wk-weighted vertical acceleration at
+  each :class:`~hisride.car.params.BodyPoint`, s^2 (z + y theta - x phi).
+  The ISO 2631-1 point vibration total value needs the x and y axes too,
+  which a vertical model does not have, so it is not formed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..iso2631 import weighting_abs
+from ..ride import adaptive_quad, check_road
+from ..road import check_speed, temporal_psd, track_coherence
+from ..vehicle import check_band, check_freqs_hz
+from .model import _solve, check_car, outputs
+from .params import Car
+
+__all__ = ["car_rms_keys", "corner_spectral_matrix", "car_response_psd", "car_rms_quadrature",
+           "car_rms_table"]
+
+
+def car_rms_keys(car: Car) -> tuple:
+    """The RMS outputs of ``car`` in the order of :func:`car_rms_quadrature`."""
+    body = [("bounce", "wk")] + ([("roll", "we")] if car.has_roll else []) + \
+        ([("pitch", "we")] if car.has_pitch else [])
+    keys = [f"{b}_acc_{w}" for b, w in body] + [f"{b}_acc" for b, _ in body]
+    keys += [f"tyre_force_{c}" for c in car.corner_names]
+    keys += [f"deflection_{c}" for c in car.corner_names]
+    keys += [f"point_acc_wk_{p.name}" for p in car.body_points]
+    return tuple(keys)
+
+
+def corner_spectral_matrix(road, car: Car, freqs_hz, speed: float) -> np.ndarray:
+    """The road spectral matrix S (n, n_c, n_c) [m^2/Hz] under the corners
+    (module docstring), Hermitian positive semi-definite at every frequency."""
+    check_road(road)
+    check_car(car)
+    speed = check_speed(speed)
+    f = check_freqs_hz(freqs_hz)
+    kappa = f / speed
+    g = temporal_psd(road, f, speed)
+    x = np.array([c.x for c in car.corners])
+    y = np.array([c.y for c in car.corners])
+    n = x.size
+    out = np.empty((f.size, n, n), dtype=complex)
+    for i in range(n):
+        for j in range(n):
+            d = abs(y[i] - y[j])
+            coh = np.ones_like(kappa) if d == 0 else track_coherence(road, kappa, d)
+            out[:, i, j] = g * coh * np.exp(-2j * np.pi * kappa * (x[j] - x[i]))
+    return out
+
+
+def _output_rows(car: Car, s, t):
+    """Rows of the RMS outputs before weighting: the model's outputs plus the
+    body points' accelerations."""
+    h = outputs(car, s, t)                                     # (n, n_out, n_c)
+    if car.body_points:
+        n = len(car.corners)
+        cols = [np.ones(len(car.body_points))]
+        if car.has_roll:
+            cols.append([p.y for p in car.body_points])
+        if car.has_pitch:
+            cols.append([-p.x for p in car.body_points])
+        g = np.column_stack(cols)
+        pts = s[:, None, None] ** 2 * np.einsum("pb,nbk->npk", g, t[:, n:])
+        h = np.concatenate([h, pts], axis=1)
+    return h
+
+
+def car_response_psd(car: Car, road, speed: float, freqs_hz) -> dict:
+    """One-sided response PSDs {key: (n,)} of :func:`car_rms_keys` [unit^2/Hz]."""
+    check_car(car)
+    f = check_freqs_hz(freqs_hz)
+    s_xi = corner_spectral_matrix(road, car, f, speed)
+    s = 2j * np.pi * f
+    h = _output_rows(car, s, _solve(car, s))
+    s_y = np.einsum("nij,njk,nik->ni", h, s_xi, np.conj(h)).real      # H S H^H, diagonal
+    from .model import output_names
+    names = list(output_names(car)) + [f"point_acc_{p.name}" for p in car.body_points]
+    raw = {name: s_y[:, i] for i, name in enumerate(names)}
+    wk2, we2 = weighting_abs("Wk", f) ** 2, weighting_abs("We", f) ** 2
+    out = {}
+    for key in car_rms_keys(car):
+        if key.endswith("_acc_wk") and key.startswith("bounce"):
+            out[key] = raw["bounce_acc"] * wk2
+        elif key.endswith("_acc_we"):
+            out[key] = raw[key[:-3]] * we2
+        elif key.startswith("point_acc_wk_"):
+            out[key] = raw["point_acc_" + key[len("point_acc_wk_"):]] * wk2
+        else:
+            out[key] = raw[key]
+    return out
+
+
+def car_rms_quadrature(car: Car, road, speed: float, band_hz=(0.0, 20.0), rtol: float = 1e-5,
+                       resonances=None) -> dict:
+    """RMS {key: value} of :func:`car_rms_keys` by adaptive Gauss-Kronrod
+    quadrature of the exact response PSDs over ``band_hz`` (each mean square to
+    ``rtol``), in m/s^2, rad/s^2, N and m.
+
+    Parameters
+    ----------
+    car : Car
+    road : Road
+    speed : float
+        [m/s]
+    band_hz : (float, float)
+        Finite band [Hz] (default 0-20 Hz).
+    rtol : float
+        Relative tolerance on each mean square, in [1e-12, 0.1].
+    resonances : sequence of float, optional
+        Breakpoints [Hz] (default: the car's exact modal frequencies).
+    """
+    check_car(car)
+    check_road(road)
+    lo, hi = check_band(band_hz, finite="for quadrature")
+    speed = check_speed(speed)
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-12 <= rtol <= 0.1:
+        raise ParameterError("rtol", rtol, "must be a number in [1e-12, 0.1]")
+    keys = car_rms_keys(car)
+    if resonances is None:
+        from ..modes.roots import exact_modes
+        resonances = [m.f_hz for m in exact_modes(car)]
+
+    def integrand(f):
+        psd = car_response_psd(car, road, speed, f)
+        return np.column_stack([psd[k] for k in keys])
+
+    bps = [f for f in resonances if math.isfinite(f)] + list(np.linspace(lo, hi, 9)[1:-1])
+    with np.errstate(all="ignore"):
+        ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps)
+    out = {k: float(math.sqrt(max(m, 0.0))) if math.isfinite(m) else math.nan
+           for k, m in zip(keys, ms)}
+    bad = [k for k, val in out.items() if not math.isfinite(val)]
+    if bad:
+        from ..errors import ModelError
+        raise ModelError(f"non-finite RMS of {', '.join(bad)} for {car.name!r} at {speed:g} m/s")
+    return out
+
+
+def car_rms_table(cars: dict, road, speeds, band_hz=(0.0, 20.0), rtol: float = 1e-5) -> dict:
+    """{car name: {f"{speed:g}": RMS dict}} by :func:`car_rms_quadrature`."""
+    from ..ride import check_speeds
+    speeds = check_speeds(speeds)
+    return {name: {f"{v:g}": car_rms_quadrature(car, road, v, band_hz, rtol) for v in speeds}
+            for name, car in cars.items()}

@@ -1,0 +1,96 @@
+"""Ride of any car on the four-wheel road (issue 11, first part): tests from physics.
+
+Tolerances: quadrature to rtol 1e-5 on each mean square, so two routes over
+the same integrand agree to ~1e-8; symmetry identities hold to rounding."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import hisride
+from hisride.car import from_vehicle
+from hisride.car.params import BodyPoint, Car, CarBody, CarCorner
+from hisride.car.ride import car_response_psd, car_rms_keys, car_rms_quadrature, \
+    corner_spectral_matrix
+from hisride.cli import main
+
+ROAD = hisride.Road()
+
+
+def test_the_half_car_is_the_case_without_longitudinal_offsets():
+    v = hisride.typical()
+    car = from_vehicle(v)
+    for speed in (10.0, 30.0):
+        half = hisride.rms_quadrature(v, ROAD, speed)
+        full = car_rms_quadrature(car, ROAD, speed)
+        for key, value in half.items():
+            assert full[key] == pytest.approx(value, rel=1e-8), key
+
+
+@pytest.mark.parametrize("coherence", ["isotropic", "full", "none"])
+def test_road_matrix_is_hermitian_psd_with_unit_coherence_on_one_path(coherence):
+    road = replace(ROAD, coherence=coherence)
+    car = hisride.preset("full_car_roll_his")
+    f = np.linspace(0.05, 20.0, 120)
+    for speed in (5.0, 20.0):
+        s = corner_spectral_matrix(road, car, f, speed)
+        assert np.abs(s - np.conj(np.swapaxes(s, 1, 2))).max() <= 1e-15 * np.abs(s).max()
+        lam = np.linalg.eigvalsh(s)
+        assert lam.min() >= -1e-12 * lam.max()
+        g = hisride.road.temporal_psd(road, f, speed)
+        np.testing.assert_allclose(s[:, 0, 0].real, g, rtol=1e-14)
+        # rear-left on front-left's path: the same road (x_f - x_r) / V later
+        tau = (1.13 + 1.47) / speed
+        np.testing.assert_allclose(s[:, 2, 0], g * np.exp(-2j * np.pi * f * tau), rtol=1e-12)
+
+
+def _fore_aft_symmetric(points=()):
+    corners = tuple(CarCorner(n, x, y, 40.0, 2e5, 50.0, 2e4, 1500.0) for n, x, y in
+                    (("fl", 1.3, 0.75), ("fr", 1.3, -0.75), ("rl", -1.3, 0.75),
+                     ("rr", -1.3, -0.75)))
+    return Car("sym", CarBody(1000.0, 400.0, 1600.0), corners, body_points=points)
+
+
+def test_wheelbase_filtering_cancels_pitch_and_heave_where_the_delay_says():
+    car = _fore_aft_symmetric()
+    road = replace(ROAD, coherence="full")
+    speed, wheelbase = 10.0, 2.6
+    # in phase (V k / L): no pitch input; in anti-phase (V (k + 1/2) / L): no heave input
+    f_pitch0 = np.array([1.0, 2.0]) * speed / wheelbase
+    f_heave0 = np.array([0.5, 1.5]) * speed / wheelbase
+    near = np.linspace(0.05, 8.0, 400)
+    psd = car_response_psd(car, road, speed, np.concatenate([f_pitch0, f_heave0, near]))
+    typical_pitch = np.median(psd["pitch_acc"][4:])
+    typical_heave = np.median(psd["bounce_acc"][4:])
+    assert np.all(np.abs(psd["pitch_acc"][:2]) <= 1e-12 * typical_pitch)   # rounding
+    assert np.all(np.abs(psd["bounce_acc"][2:4]) <= 1e-12 * typical_heave)
+
+
+def test_body_points():
+    car = _fore_aft_symmetric((BodyPoint("cg", 0.0, 0.0), BodyPoint("seat", 0.3, 0.4)))
+    assert car_rms_keys(car)[-2:] == ("point_acc_wk_cg", "point_acc_wk_seat")
+    rms = car_rms_quadrature(car, ROAD, 20.0)
+    assert rms["point_acc_wk_cg"] == pytest.approx(rms["bounce_acc_wk"], rel=1e-9)
+    assert rms["point_acc_wk_seat"] > rms["point_acc_wk_cg"]   # roll and pitch add
+
+
+def test_rms_cli_for_a_full_car(tmp_path, capsys):
+    import json
+    path = tmp_path / "f.toml"
+    assert main(["vehicle", "--preset", "full_car_roll_his", "--write", str(path)]) == 0
+    capsys.readouterr()
+    assert main(["rms", "--vehicle", str(path), "--speed", "10", "--speed", "30",
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data) == {"band_hz", "method", "road", "vehicles"}
+    assert set(data["vehicles"]) == {"his", "equivalent_bounce", "equivalent_roll",
+                                     "equivalent_realistic"}
+    keys = set(data["vehicles"]["his"]["10"])
+    assert keys == {"bounce_acc_wk", "pitch_acc_we", "roll_acc_we", "bounce_acc", "pitch_acc",
+                    "roll_acc", "point_acc_wk_driver"} | \
+        {f"{k}_{c}" for k in ("tyre_force", "deflection") for c in ("fl", "fr", "rl", "rr")}
+    # faster is rougher on this road (the temporal PSD grows with V)
+    assert data["vehicles"]["his"]["30"]["bounce_acc_wk"] > \
+        data["vehicles"]["his"]["10"]["bounce_acc_wk"]
+    assert main(["rms", "--vehicle", str(path), "--method", "h2"]) == 2
+    assert "quadrature" in capsys.readouterr().err
