@@ -36,6 +36,11 @@ def main():
     order = car_lti_order(car)
     t_lti = median_time(lambda: car_lti(car, order.branches, order.segments), repeat=20)
     t_order = median_time(lambda: car_lti_order(car), repeat=5)
+    from hisride.car.ride import car_rms_table
+    fleet_cars = hisride.car_fleet(car).cars
+    three = dict(list(fleet_cars.items())[:3])
+    t_rms = median_time(lambda: car_rms_table(three, hisride.Road(), (10.0, 30.0)), repeat=3,
+                        warmup=1)
     import control
     t_ss_frf = median_time(lambda: control.frequency_response(
         car_lti(car, order.branches, order.segments), 2 * np.pi * freqs[1:1001]), repeat=3)
@@ -53,6 +58,8 @@ def main():
         "lti_states": order.n_states,
         "lti_order_search_ms": 1e3 * t_order,
         "control_frequency_response_1000_ms": 1e3 * t_ss_frf,
+        "rms_table_quadrature_3cars_2speeds_ms": 1e3 * t_rms,
+        "rms_table_quadrature_goal_ms": 500.0,
     }, indent=2))
 
 
