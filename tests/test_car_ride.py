@@ -94,3 +94,35 @@ def test_rms_cli_for_a_full_car(tmp_path, capsys):
         data["vehicles"]["his"]["10"]["bounce_acc_wk"]
     assert main(["rms", "--vehicle", str(path), "--method", "h2"]) == 2
     assert "quadrature" in capsys.readouterr().err
+
+
+def test_corner_profiles_have_the_four_wheel_spectra():
+    from scipy import signal
+    from hisride.car.ride import corner_profiles
+    car = hisride.preset("full_car_roll_his")
+    speed, fs, dur = 20.0, 64.0, 4096.0
+    t, xi, xidot = corner_profiles(ROAD, car, speed, dur, fs, np.random.default_rng(7))
+    assert xi.shape == (4, t.size) and np.all(np.isfinite(xi))
+    nper = 1024
+    f, pxx = signal.welch(xi, fs, nperseg=nper, axis=1)
+    band = (f > 0.5) & (f < 15.0)
+    s = corner_spectral_matrix(ROAD, car, f[band], speed)
+    # Welch with 2 * T / nperseg - 1 ~ 15 half-overlapping segments: ~10 % scatter
+    # per bin; the band average is far tighter.
+    for i in range(4):
+        ratio = pxx[i, band] / s[:, i, i].real
+        assert abs(np.mean(ratio) - 1) < 0.03, i
+    # the rear wheel is the front wheel (x_f - x_r) / V later: S_rl,fl = G e^{-j w tau}
+    _, p_rf = signal.csd(xi[0], xi[2], fs, nperseg=nper)      # E[X_fl^* X_rl] = S_rl,fl
+    tau = (1.13 + 1.47) / speed
+    expect = s[:, 2, 0]
+    rel = np.abs(p_rf[band] - expect) / np.abs(expect)
+    assert np.median(rel) < 0.15
+    phase_err = np.angle(p_rf[band] * np.exp(2j * np.pi * f[band] * tau))
+    assert np.median(np.abs(phase_err)) < 0.05
+    # rates are the derivatives of the heights (band-limited to 2 Hz so that a central
+    # difference at 64 Hz is accurate to (2 pi 2 / 64)^2 / 6 = 1.6 %)
+    t, xi, xidot = corner_profiles(ROAD, car, speed, 64.0, fs, np.random.default_rng(8),
+                                   f_max=2.0)
+    np.testing.assert_allclose(np.gradient(xi[1], t)[10:-10], xidot[1][10:-10],
+                               atol=0.03 * np.abs(xidot[1]).max())

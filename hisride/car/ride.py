@@ -42,7 +42,7 @@ from .model import _solve, check_car, outputs
 from .params import Car
 
 __all__ = ["car_rms_keys", "corner_spectral_matrix", "car_response_psd", "car_rms_quadrature",
-           "car_rms_table"]
+           "car_rms_table", "corner_profiles"]
 
 
 def car_rms_keys(car: Car) -> tuple:
@@ -171,3 +171,53 @@ def car_rms_table(cars: dict, road, speeds, band_hz=(0.0, 20.0), rtol: float = 1
     speeds = check_speeds(speeds)
     return {name: {f"{v:g}": car_rms_quadrature(car, road, v, band_hz, rtol) for v in speeds}
             for name, car in cars.items()}
+
+
+def corner_profiles(road, car: Car, speed: float, duration: float, fs: float,
+                    rng: np.random.Generator, f_max: float | None = None):
+    """Road profiles under every corner in time: one realisation of the Gaussian
+    four-wheel road, by spectral synthesis with the cross-spectra of
+    :func:`corner_spectral_matrix`.
+
+    On the grid f_k = k / duration (k >= 1, up to ``f_max``, default fs / 2)
+    each bin's complex amplitudes are c_k = L_k (z1 - j z2) sqrt(df), L_k L_k^H
+    = S(f_k) (from its eigen-decomposition, so rank-deficient matrices, e.g.
+    rear wheels on the front wheels' paths, are exact), z1, z2 independent
+    standard normal vectors drawn from ``rng``; xi(t) = Re sum_k c_k e^{j 2 pi
+    f_k t}.  Each bin then carries the cross-spectrum S(f_k) df, the delays
+    between axles included; the record is periodic with period ``duration``.
+
+    Returns
+    -------
+    t : ndarray (n,)
+        Time [s].
+    xi, xidot : ndarray (n_corners, n)
+        Heights [m] and their rates [m/s], rows in corner order.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError("rng", rng, "must be a numpy.random.Generator (seeded)")
+    check_car(car)
+    v = check_speed(speed)
+    for name, value in (("duration", duration), ("fs", fs)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value <= 0:
+            raise ParameterError(name, value, "must be a finite number > 0 [s, Hz]")
+    n = int(round(duration * fs))
+    if not 4 <= n <= 2 ** 24:
+        raise ParameterError("duration * fs", duration * fs, "must give 4 to 2^24 samples")
+    df = fs / n
+    f_max = fs / 2 if f_max is None else min(f_max, fs / 2)
+    k = np.arange(1, int(f_max / df) + 1)
+    k = k[k < n // 2]
+    f = k * df
+    s_mat = corner_spectral_matrix(road, car, f, v)
+    lam, vec = np.linalg.eigh(s_mat)
+    fac = vec * np.sqrt(np.clip(lam, 0.0, None))[:, None, :]       # L = U sqrt(Lambda)
+    nc = len(car.corners)
+    z = rng.standard_normal((f.size, nc)) - 1j * rng.standard_normal((f.size, nc))
+    coef = np.einsum("kij,kj->ki", fac, z) * math.sqrt(df)          # (n_f, n_c)
+    spec = np.zeros((nc, n // 2 + 1), dtype=complex)
+    spec[:, k] = coef.T * n / 2                   # irfft: x = Re sum c e^{j w t}
+    xi = np.fft.irfft(spec, n, axis=1)
+    xidot = np.fft.irfft(spec * 2j * np.pi * np.arange(spec.shape[1]) * df, n, axis=1)
+    return np.arange(n) / fs, xi, xidot
