@@ -427,22 +427,27 @@ def _print_rms(data, band, method, road) -> None:
 def _car_rms(args, car, road, speeds, band) -> int:
     from .car.ride import car_rms_table
     from .modes.car_fleet import car_fleet
-    if args.method != "quadrature":
-        raise ParameterError("--method", args.method, "must be 'quadrature' for a corner-form "
-                             "car (H2 with the exact axle delay is issue 11's next step)")
     if not math.isfinite(band[1]):
-        raise ParameterError("--band", args.band, "must be finite for quadrature")
+        raise ParameterError("--band", args.band, "must be finite for a corner-form car")
     fl = car_fleet(car)
     for name, why in fl.errors.items():
         _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
-    vehicles = car_rms_table(fl.cars, road, speeds, band)
-    data = {"band_hz": list(band), "method": "quadrature", "road": road.as_dict(),
+    if args.method == "h2":
+        from .car.h2 import car_rms_h2
+        from .car.lti import car_lti
+        vehicles = {}
+        for name, c in fl.cars.items():
+            sys_ = car_lti(c, band_hz=band)
+            vehicles[name] = {f"{v:g}": car_rms_h2(c, road, v, band, sys=sys_) for v in speeds}
+    else:
+        vehicles = car_rms_table(fl.cars, road, speeds, band)
+    data = {"band_hz": list(band), "method": args.method, "road": road.as_dict(),
             "vehicles": vehicles}
     _check_finite(data, "RMS")
     if args.json:
         _dump(dict(data, vehicles=with_missing(vehicles, fl.errors)))
         return 0
-    _print_rms(data, band, "quadrature", road)
+    _print_rms(data, band, args.method, road)
     return 0
 
 

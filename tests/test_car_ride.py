@@ -92,8 +92,8 @@ def test_rms_cli_for_a_full_car(tmp_path, capsys):
     # faster is rougher on this road (the temporal PSD grows with V)
     assert data["vehicles"]["his"]["30"]["bounce_acc_wk"] > \
         data["vehicles"]["his"]["10"]["bounce_acc_wk"]
-    assert main(["rms", "--vehicle", str(path), "--method", "h2"]) == 2
-    assert "quadrature" in capsys.readouterr().err
+    assert main(["rms", "--vehicle", str(path), "--band", "0,inf"]) == 2
+    assert "finite" in capsys.readouterr().err
 
 
 def test_corner_profiles_have_the_four_wheel_spectra():
@@ -126,3 +126,33 @@ def test_corner_profiles_have_the_four_wheel_spectra():
                                    f_max=2.0)
     np.testing.assert_allclose(np.gradient(xi[1], t)[10:-10], xidot[1][10:-10],
                                atol=0.03 * np.abs(xidot[1]).max())
+
+
+
+def test_h2_with_the_axle_delay_matches_quadrature():
+    from hisride.car.h2 import car_rms_h2, delay_sections
+    # the delay's sections: they sum to tau, and more of them at lower speeds
+    assert delay_sections(0.5, 20.0).sum() == pytest.approx(0.5, rel=1e-14)
+    assert delay_sections(0.5, 20.0).size > delay_sections(0.05, 20.0).size
+    car = hisride.preset("full_car_hydragas")
+    q = car_rms_quadrature(car, ROAD, 30.0)
+    h = car_rms_h2(car, ROAD, 30.0)
+    assert set(h) == set(q)
+    for key in q:
+        assert h[key] == pytest.approx(q[key], rel=0.005), key   # measured 0.07 %
+
+
+@pytest.mark.skipif(not __import__("os").environ.get("HISRIDE_SLOW"),
+                    reason="the full campaign takes minutes; HISRIDE_SLOW=1 runs it")
+@pytest.mark.parametrize("name", ["full_car_roll_his", "full_car_conventional",
+                                  "full_car_hydragas"])
+def test_h2_campaign_every_preset_every_speed(name):
+    from hisride.car.h2 import car_rms_h2
+    from hisride.car.lti import car_lti
+    car = hisride.preset(name)
+    sys = car_lti(car)
+    for speed in (5.0, 10.0, 20.0, 30.0, 40.0):
+        q = car_rms_quadrature(car, ROAD, speed)
+        h = car_rms_h2(car, ROAD, speed, sys=sys)
+        for key in q:
+            assert h[key] == pytest.approx(q[key], rel=0.02), (speed, key)

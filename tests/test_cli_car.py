@@ -87,8 +87,9 @@ def test_conventional_corner_file_in_the_commands_that_take_it(capsys, tmp_path)
     assert code == 0 and json.loads(out)["max_rel_err_mag"] == pytest.approx(0.0, abs=1e-9)
     code, out, _ = run(capsys, "rms", "--vehicle", str(path), "--speed", "20", "--json")
     assert code == 0 and set(json.loads(out)["vehicles"]) == {"car"}
-    # H2 with the exact axle delay is not built yet: one line, status 2
-    code, out, err = run(capsys, "rms", "--vehicle", str(path), "--method", "h2")
+    # an infinite band has no quadrature and no delay approximant: one line, status 2
+    code, out, err = run(capsys, "rms", "--vehicle", str(path), "--band", "0,inf",
+                         "--method", "h2")
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert "corner-form" in err
 
