@@ -13,7 +13,8 @@ import numpy as np
 from .mechanics import DOFS
 
 __all__ = ["plot_displacement_frf", "save", "VEHICLE_STYLE", "plot_stiffness_bars",
-           "plot_dynamic_stiffness", "plot_corner_frf", "plot_mode_shapes", "plot_root_map"]
+           "plot_dynamic_stiffness", "plot_corner_frf", "plot_mode_shapes", "plot_root_map",
+           "plot_wheelbase_filtering"]
 
 #: Line styles of the three vehicles of the study.
 VEHICLE_STYLE = {
@@ -482,3 +483,43 @@ def plot_mode_shapes(car, modes, scale: float = 0.25):
         ax.axis("off")
     fig.suptitle(f"Mode shapes of {car.name} (body red, wheels blue; front to the right)")
     return fig, axes
+
+
+def plot_wheelbase_filtering(speeds, rms: dict, marks: dict | None = None,
+                             keys=(("bounce_acc_wk", "weighted heave acc. (Wk) [m/s^2]"),
+                                   ("pitch_acc_we", "weighted pitch acc. (We) [rad/s^2]"))):
+    """RMS against speed, one panel per key, with the wheelbase-filtering speeds.
+
+    Parameters
+    ----------
+    speeds : array_like
+        [m/s]
+    rms : dict
+        {car: {key: array over speeds}} (:func:`hisride.car.ride.rms_against_speed`).
+    marks : dict, optional
+        {"bounce": [speeds], "pitch": [speeds]} where the front and rear inputs
+        cancel at that body mode (:func:`hisride.car.ride.filtering_speeds`),
+        drawn as vertical lines on the matching panel.
+
+    Returns
+    -------
+    fig, axes
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(keys), figsize=(5.5 * len(keys), 4.2),
+                             constrained_layout=True, squeeze=False)
+    v = np.asarray(speeds, dtype=float)
+    for ax, (key, title) in zip(axes[0], keys):
+        for name, per in rms.items():
+            ax.plot(v, per[key], **style(name))
+        mode = "bounce" if key.startswith("bounce") else "pitch"
+        for k, x in enumerate((marks or {}).get(mode, [])):
+            ax.axvline(x, color="0.5", lw=0.8, ls=":",
+                       label=f"{mode} input cancels" if k == 0 else None)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("speed [m/s]")
+        ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=7)
+    fig.suptitle("Wheelbase filtering: RMS against speed")
+    return fig, axes[0]

@@ -43,16 +43,20 @@ __all__ = ["build_car_report", "car_report_files", "RIDE_PENDING"]
 
 #: What the report says of the parts of full-car ride still to come (issue 11).
 RIDE_PENDING = ("Ride here is by adaptive quadrature of the exact model on the four-wheel "
-                "road (wheelbase delay and lateral coherence); RMS by H2 with the exact axle "
-                "delay, the wheelbase-filtering figure and the response-PSD figures arrive "
-                "with wave 2 · 4/6 (issue 11).")
+                "road (wheelbase delay and lateral coherence); `hisride rms --method h2` gives "
+                "the H2 route (slow on full cars for now, so not in this report).")
 
 
-def car_report_files() -> tuple:
+def car_report_files(speeds=(10.0, 30.0)) -> tuple:
     """The names of the files :func:`build_car_report` writes (besides the marker)."""
     return tuple(sorted({"index.md", "index.html", "results.json", "frf_corners.png",
                          "stiffness.png", "dynamic_stiffness.png", "mode_shapes.png",
-                         "pole_map.png", "bode_exact_vs_lti.png"}))
+                         "pole_map.png", "bode_exact_vs_lti.png", "wheelbase_filtering.png"}
+                        | {f"psd_{v:g}ms.png" for v in speeds}))
+
+
+#: Speeds of the wheelbase-filtering figure [m/s].
+FILTERING_SPEEDS = tuple(float(v) for v in np.linspace(2.0, 40.0, 12))
 
 
 def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool = False,
@@ -86,11 +90,11 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     band = check_band(band_hz, finite="for the report")
     speeds = check_speeds(speeds)
     road = check_road(Road() if road is None else road)
-    planned = car_report_files()
+    planned = car_report_files(speeds)
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(5, quiet)
+        progress = _Progress(6, quiet)
         fl = car_fleet(car)
         cars = fl.cars
         subject = next(iter(cars))
@@ -131,6 +135,34 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
                         f"Bode overlay: exact model vs the {sys_.nstates}-state LTI model "
                         f"({100 * order.max_mag:.2f} % over the band)"))
         progress("figures")
+        from .car.ride import car_response_psd, filtering_speeds, rms_against_speed
+        from .plots import plot_response_psd, plot_wheelbase_filtering
+        resonances = {n: [m.f_hz for m in mo] for n, mo in all_modes.items()}
+        marks = filtering_speeds(car, fl.modes)
+        if car.has_pitch:
+            # a figure's accuracy (each mean square to 0.1 %) keeps this step short
+            curves = rms_against_speed(cars, road, FILTERING_SPEEDS, band,
+                                       ["bounce_acc_wk", "pitch_acc_we"], resonances, rtol=1e-3)
+            fig, _ = plot_wheelbase_filtering(FILTERING_SPEEDS, curves, marks)
+            figures.append((save(fig, tmp / "wheelbase_filtering.png"),
+                            "Wheelbase filtering: weighted heave and pitch RMS against speed "
+                            "(dotted: where the front and rear inputs cancel at a body mode)"))
+        fp = np.linspace(max(band[0], band[1] / 2000), band[1], 400)
+        first = car.corner_names[0]
+        panels = [("bounce_acc_wk", "weighted heave acc. (Wk) [(m/s^2)^2/Hz]"),
+                  ("roll_acc_we" if car.has_roll else "bounce_acc",
+                   "weighted roll acc. (We) [(rad/s^2)^2/Hz]" if car.has_roll else
+                   "heave acc. [(m/s^2)^2/Hz]"),
+                  ("pitch_acc_we" if car.has_pitch else "bounce_acc",
+                   "weighted pitch acc. (We) [(rad/s^2)^2/Hz]" if car.has_pitch else
+                   "heave acc. [(m/s^2)^2/Hz]"),
+                  (f"tyre_force_{first}", f"dynamic tyre force, {first} [N^2/Hz]")]
+        for v in speeds:
+            psds = {n: car_response_psd(c, road, v, fp) for n, c in cars.items()}
+            fig, _ = plot_response_psd(fp, psds, v, panels)
+            figures.append((save(fig, tmp / f"psd_{v:g}ms.png"),
+                            f"Response PSDs at {v:g} m/s (exact model, four-wheel road)"))
+        progress("wheelbase filtering and response PSDs")
         results = {
             "hisride_version": __version__,
             "vehicle": car.name,
@@ -141,6 +173,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             "stiffness": with_missing(tables, fl.errors),
             "stiffness_units": {k: STIFFNESS_UNITS[k] for k in tables["car"]},
             "ride": RIDE_PENDING,
+            "wheelbase_filtering_speeds_m_s": marks,
             "speeds_m_s": list(speeds),
             "road": road.as_dict(),
             "rms": {"quadrature": {"band_hz": list(band),

@@ -124,9 +124,10 @@ def test_full_car_report(capsys, his_file, tmp_path):
     ride = results["rms"]["quadrature"]["vehicles"]
     assert set(ride["his"]) == {"10", "30"} and "pitch_acc_we" in ride["his"]["10"]
     html = (out / "index.html").read_text()
-    assert html.count("<img") == len(results["figures"]) == 6
+    assert html.count("<img") == len(results["figures"]) == 9
+    assert set(results["wheelbase_filtering_speeds_m_s"]) == {"bounce", "pitch"}
     assert results["lti"]["max_rel_err_mag"] <= 0.01
-    assert "issue 11" in html
+    assert "H2 route" in html
     # a directory of the user's is refused (replacing a previous report is the
     # publication of tests/test_report.py, shared through hisride.publish)
     mine = tmp_path / "mine"

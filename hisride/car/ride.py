@@ -42,7 +42,8 @@ from .model import _solve, check_car, outputs
 from .params import Car
 
 __all__ = ["car_rms_keys", "corner_spectral_matrix", "car_response_psd", "car_rms_quadrature",
-           "car_rms_table", "corner_profiles"]
+           "car_rms_table", "corner_profiles", "wheelbase", "filtering_speeds",
+           "rms_against_speed"]
 
 
 def car_rms_keys(car: Car) -> tuple:
@@ -221,3 +222,44 @@ def corner_profiles(road, car: Car, speed: float, duration: float, fs: float,
     xi = np.fft.irfft(spec, n, axis=1)
     xidot = np.fft.irfft(spec * 2j * np.pi * np.arange(spec.shape[1]) * df, n, axis=1)
     return np.arange(n) / fs, xi, xidot
+
+
+def wheelbase(car: Car) -> float:
+    """Distance between the frontmost and the rearmost corners [m]."""
+    x = [c.x for c in car.corners]
+    return float(max(x) - min(x))
+
+
+def filtering_speeds(car: Car, modes, speed_range=(2.0, 40.0)) -> dict:
+    """Speeds [m/s] at which wheelbase filtering removes a body mode's input.
+
+    With wheelbase L the front and rear inputs at frequency f are in phase when
+    f L / V is an integer and in anti-phase at half-integers: the heave input
+    vanishes at V = f_bounce L / (k + 1/2), the pitch input at V = f_pitch L / k
+    (k >= 1), f the mode's natural frequency.  Returns {"bounce": [..],
+    "pitch": [..]} within ``speed_range``.
+    """
+    length = wheelbase(car)
+    lo, hi = speed_range
+    out = {}
+    for label, offset in (("bounce", 0.5), ("pitch", 0.0)):
+        if label not in getattr(modes, "labels", ()) or length == 0:
+            out[label] = []
+            continue
+        f = modes[label].f_hz
+        vals = [f * length / (k + offset) for k in range(0 if offset else 1, 200)]
+        out[label] = sorted(v for v in vals if lo <= v <= hi)
+    return out
+
+
+def rms_against_speed(cars: dict, road, speeds, band_hz=(0.0, 20.0), keys=None,
+                      resonances: dict | None = None, rtol: float = 1e-4) -> dict:
+    """{car: {key: ndarray over speeds}} by :func:`car_rms_quadrature` (for the
+    wheelbase-filtering figure); ``resonances`` {car: [Hz]} saves the mode search."""
+    out = {}
+    for name, car in cars.items():
+        res = None if resonances is None else resonances.get(name)
+        rows = [car_rms_quadrature(car, road, v, band_hz, rtol, resonances=res) for v in speeds]
+        want = keys if keys is not None else rows[0].keys()
+        out[name] = {k: np.array([r[k] for r in rows]) for k in want}
+    return out
