@@ -156,3 +156,18 @@ def test_h2_campaign_every_preset_every_speed(name):
         h = car_rms_h2(car, ROAD, speed, sys=sys)
         for key in q:
             assert h[key] == pytest.approx(q[key], rel=0.02), (speed, key)
+
+
+def test_filtering_speeds_cancel_the_body_mode_inputs():
+    from hisride.car.ride import filtering_speeds, wheelbase
+    car = _fore_aft_symmetric()
+    modes = hisride.exact_modes(car)
+    marks = filtering_speeds(car, modes, (1.0, 60.0))
+    assert marks["bounce"] and marks["pitch"]
+    road = replace(ROAD, coherence="full")
+    for label, key in (("bounce", "bounce_acc"), ("pitch", "pitch_acc")):
+        for v in marks[label]:
+            f = modes[label].f_hz
+            psd = car_response_psd(car, road, v, [f, 1.1 * f])[key]
+            assert abs(psd[0]) <= 1e-12 * psd[1], (label, v)
+    assert wheelbase(car) == pytest.approx(2.6)

@@ -536,3 +536,24 @@ def test_full_band_ride_mean_squares_add_over_bands(canon):
     for key in full:
         assert full[key] ** 2 == pytest.approx(low[key] ** 2 + high[key] ** 2, rel=1e-9), key
         assert low[key] > 0.9 * full[key], key
+
+
+def test_an_undamped_car_has_the_normal_modes_of_k_and_m(canon):
+    """No dampers, no tyre damping: the poles are j omega with omega^2 the
+    eigenvalues of K x = omega^2 M x (a symmetric definite pencil), zeta = 0,
+    and the infinite resonant peaks still give each mode its label (bounce and
+    wheel hop in phase are mirror-symmetric shapes, roll and roll hop antisymmetric)."""
+    import dataclasses
+    from scipy.linalg import eigh
+    from hisride.mechanics import mass_matrix, stiffness_matrix
+    v = canon.conventional(16e3, 0.0)
+    v = dataclasses.replace(v, left=dataclasses.replace(v.left, tyre_damping=0.0),
+                            right=dataclasses.replace(v.right, tyre_damping=0.0))
+    omega = np.sqrt(eigh(stiffness_matrix(v), mass_matrix(v), eigvals_only=True))
+    modes = hisride.exact_modes(v)
+    np.testing.assert_allclose(sorted(m.pole.imag for m in modes), omega, rtol=1e-9)
+    for m in modes:
+        assert abs(m.zeta) < 1e-12
+        y_wl, y_wr, _, theta = m.shape
+        symmetric = abs(y_wl - y_wr) < 1e-9 and abs(theta) < 1e-9
+        assert symmetric == (m.label in ("bounce", "hop_bounce")), m.label
