@@ -557,3 +557,12 @@ def test_an_undamped_car_has_the_normal_modes_of_k_and_m(canon):
         y_wl, y_wr, _, theta = m.shape
         symmetric = abs(y_wl - y_wr) < 1e-9 and abs(theta) < 1e-9
         assert symmetric == (m.label in ("bounce", "hop_bounce")), m.label
+
+
+def test_an_equivalent_needing_negative_damping_does_not_exist(canon):
+    """A target eigenvalue just beyond the undamped-strut one (what c_e = -0.5
+    N s/m would give, by linear extrapolation from c_e = 0 and 1) needs a
+    negative damper: no passive conventional car has it."""
+    lam0, lam1 = (hisride.exact_modes(canon.conventional(16e3, c)).bounce.pole for c in (0.0, 1.0))
+    with pytest.raises(hisride.ConvergenceError, match="not positive"):
+        hisride.equivalent(canon, "bounce", lam0 - 0.5 * (lam1 - lam0))
