@@ -128,7 +128,7 @@ _W7[9:15:2] = _WG[2::-1]
 
 
 def adaptive_quad(func, a: float, b: float, rtol: float = 1e-5, breakpoints=(),
-                  max_intervals: int = 4000):
+                  max_intervals: int = 4000, atol=None):
     """Vectorised adaptive Gauss-Kronrod (7/15) quadrature of a vector integrand.
 
     All nodes of all open intervals go to ``func`` in one call per sweep;
@@ -145,6 +145,10 @@ def adaptive_quad(func, a: float, b: float, rtol: float = 1e-5, breakpoints=(),
         Relative tolerance per component.
     breakpoints : sequence of float
         Points inside (a, b) where the integrand has features (resonances).
+    atol : array_like (m,), optional
+        Absolute tolerance per component (default 0): a component whose
+        integral is zero up to rounding (an output cancelled by symmetry) is
+        converged once its error is below this.
 
     Returns
     -------
@@ -163,6 +167,8 @@ def adaptive_quad(func, a: float, b: float, rtol: float = 1e-5, breakpoints=(),
         total = done_val + k15.sum(axis=0)
         total_err = done_err + err.sum(axis=0)
         scale = np.maximum(np.abs(total), np.finfo(float).tiny)
+        if atol is not None:
+            scale = np.maximum(scale, np.asarray(atol, dtype=float) / rtol)
         if np.all(total_err <= rtol * scale):
             return total, total_err
         # keep intervals whose error is well inside their share of the budget

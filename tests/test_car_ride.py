@@ -171,3 +171,32 @@ def test_filtering_speeds_cancel_the_body_mode_inputs():
             psd = car_response_psd(car, road, v, [f, 1.1 * f])[key]
             assert abs(psd[0]) <= 1e-12 * psd[1], (label, v)
     assert wheelbase(car) == pytest.approx(2.6)
+
+
+def test_decoupled_axles_are_two_half_cars_with_the_delay():
+    # pitch inertia m_s a b (dynamic index 1): in the pitch plane the body's mass
+    # splits onto the two axles, which then move independently.  On identical
+    # tracks (no roll input; roll would couple the axles through the rigid body)
+    # each identical axle is the half-car of mass m_s / 2, the rear one on the same
+    # road (x_f - x_r) / V later, so every per-corner RMS equals the half-car's.
+    a = b = 1.3
+    ms, ix = 1000.0, 400.0
+    kw = dict(unsprung_mass=40.0, tyre_stiffness=2e5, tyre_damping=50.0,
+              spring_stiffness=2e4, damper=1500.0)
+    corners = tuple(CarCorner(n, x, y, **kw) for n, x, y in
+                    (("fl", a, 0.75), ("fr", a, -0.75), ("rl", -b, 0.75), ("rr", -b, -0.75)))
+    car = Car("decoupled", CarBody(ms, ix, ms * a * b), corners)
+    half = hisride.Vehicle("axle", hisride.Body(ms / 2, ix / 2, 0.75, 1.5),
+                           hisride.Corner(**kw), hisride.Corner(**kw))
+    road = replace(ROAD, coherence="full")
+    for speed in (8.0, 25.0):
+        full = car_rms_quadrature(car, road, speed)
+        one = hisride.rms_quadrature(half, road, speed)
+        for corner, side in (("fl", "left"), ("rr", "right"), ("rl", "left")):
+            for kind in ("tyre_force", "deflection"):
+                assert full[f"{kind}_{corner}"] == pytest.approx(one[f"{kind}_{side}"],
+                                                                 rel=1e-6), (speed, corner)
+        assert full["roll_acc"] < 1e-9 * full["bounce_acc"]
+    # with a pitch inertia off m_s a b the axles couple and the equality fails
+    coupled = car_rms_quadrature(replace(car, body=CarBody(ms, ix, 0.7 * ms * a * b)), road, 8.0)
+    assert abs(coupled["tyre_force_fl"] / one["tyre_force_left"] - 1) > 1e-3

@@ -95,14 +95,21 @@ def _output_rows(car: Car, s, t):
     return h
 
 
-def car_response_psd(car: Car, road, speed: float, freqs_hz) -> dict:
-    """One-sided response PSDs {key: (n,)} of :func:`car_rms_keys` [unit^2/Hz]."""
+def car_response_psd(car: Car, road, speed: float, freqs_hz, bound: bool = False) -> dict:
+    """One-sided response PSDs {key: (n,)} of :func:`car_rms_keys` [unit^2/Hz].
+
+    ``bound``: instead, sum_jk |h_j| |S_jk| |h_k| (weighted alike), the size of
+    the terms whose sum the PSD is; an output cancelled by symmetry (roll on
+    identical tracks) has a PSD that is rounding noise against it."""
     check_car(car)
     f = check_freqs_hz(freqs_hz)
     s_xi = corner_spectral_matrix(road, car, f, speed)
     s = 2j * np.pi * f
     h = _output_rows(car, s, _solve(car, s))
-    s_y = np.einsum("nij,njk,nik->ni", h, s_xi, np.conj(h)).real      # H S H^H, diagonal
+    if bound:
+        s_y = np.einsum("nij,njk,nik->ni", np.abs(h), np.abs(s_xi), np.abs(h))
+    else:
+        s_y = np.einsum("nij,njk,nik->ni", h, s_xi, np.conj(h)).real  # H S H^H, diagonal
     from .model import output_names
     names = list(output_names(car)) + [f"point_acc_{p.name}" for p in car.body_points]
     raw = {name: s_y[:, i] for i, name in enumerate(names)}
@@ -155,8 +162,14 @@ def car_rms_quadrature(car: Car, road, speed: float, band_hz=(0.0, 20.0), rtol: 
         return np.column_stack([psd[k] for k in keys])
 
     bps = [f for f in resonances if math.isfinite(f)] + list(np.linspace(lo, hi, 9)[1:-1])
+    # Rounding floor per output: 1e-12 of the terms its PSD sums (a cancelled
+    # output converges once its error is below that, not relative to its noise).
+    grid = np.linspace(max(lo, 1e-3 * hi), hi, 200)
+    terms = car_response_psd(car, road, speed, grid, bound=True)
+    dg = np.diff(grid)
+    atol = [1e-12 * float(np.sum(0.5 * (terms[k][1:] + terms[k][:-1]) * dg)) for k in keys]
     with np.errstate(all="ignore"):
-        ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps)
+        ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps, atol=atol)
     out = {k: float(math.sqrt(max(m, 0.0))) if math.isfinite(m) else math.nan
            for k, m in zip(keys, ms)}
     bad = [k for k, val in out.items() if not math.isfinite(val)]

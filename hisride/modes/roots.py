@@ -361,9 +361,12 @@ def _car_modes(car: Car):
     frozen-stiffness starts (the QEP itself for a conventional car)."""
     n_labels = len(frame(car).labels)
     if car.hydraulics is None:
-        lam = _qep_eigenvalues(mass_matrix(car), damping_matrix(car), stiffness_matrix(car),
-                               real=True)
-        roots = list(lam)
+        # the eigenvalues of the mechanics are exact; their eigenvectors separate
+        # repeated modes (identical, decoupled axles), which a root search cannot
+        from ..car.statespace import mechanical_block
+        lam, res, shapes = lti_residues(mechanical_block(car), *_signals(car))
+        keep = np.where(lam.imag >= -1e-9 * np.abs(lam))[0]
+        return _label(car, lam[keep], res[keep], shapes[keep])
     else:
         starts = lti_starts(car)
         cands, real = (frozen_starts(car), []) if starts is None else starts
