@@ -566,3 +566,18 @@ def test_an_equivalent_needing_negative_damping_does_not_exist(canon):
     lam0, lam1 = (hisride.exact_modes(canon.conventional(16e3, c)).bounce.pole for c in (0.0, 1.0))
     with pytest.raises(hisride.ConvergenceError, match="not positive"):
         hisride.equivalent(canon, "bounce", lam0 - 0.5 * (lam1 - lam0))
+
+
+def test_a_lossless_rational_pipe_is_its_inertance_and_compliance(canon):
+    """Without friction a pipe lumped into N Pi-sections is, at low frequency,
+    the plug-flow inertance rho L / A in series (b / s) and the compliance
+    A L / beta in shunt (c / s), for any N."""
+    from hisride.hydraulics import rational
+    fluid = canon.hydraulics.fluid
+    pipe = hisride.Pipe(2.0, 0.012, friction="lossless")
+    s = np.array([1e-3j])
+    for n in (1, 3):
+        a, b, c, d = rational.pipe_chain(pipe, fluid, s, segments=n)
+        np.testing.assert_allclose((b / s).real, fluid.density * pipe.length / pipe.area, rtol=1e-9)
+        np.testing.assert_allclose((c / s).real, pipe.area * pipe.length / fluid.bulk_modulus,
+                                   rtol=1e-9)
