@@ -581,3 +581,21 @@ def test_a_lossless_rational_pipe_is_its_inertance_and_compliance(canon):
         np.testing.assert_allclose((b / s).real, fluid.density * pipe.length / pipe.area, rtol=1e-9)
         np.testing.assert_allclose((c / s).real, pipe.area * pipe.length / fluid.bulk_modulus,
                                    rtol=1e-9)
+
+
+def test_lti_modes_of_a_conventional_car_are_exact(canon):
+    """Without hydraulics the LTI model is the exact mechanics: its modes are
+    the exact modes (upper half-plane), to rounding."""
+    from hisride.modes import lti_modes
+    v = canon.conventional(16e3, 1.2e3)
+    for a, b in zip(lti_modes(v), hisride.exact_modes(v)):
+        assert a.label == b.label and abs(a.pole - b.pole) <= 1e-9 * abs(b.pole)
+
+
+def test_an_empty_or_reversed_band_is_refused():
+    """A frequency band needs 0 <= low < high: (f, f) and (high, low) hold no band."""
+    from hisride.vehicle import check_band
+    assert check_band((0.0, 20.0)) == (0.0, 20.0)
+    for bad in ((20.0, 20.0), (20.0, 0.5), (-1.0, 20.0)):
+        with pytest.raises(hisride.ParameterError, match="low < high"):
+            check_band(bad)
