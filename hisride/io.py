@@ -149,9 +149,10 @@ def _array(value, path: str, what: str) -> list:
     return value
 
 
-def hydraulics_tables(h) -> tuple[dict, dict]:
-    """The ``[hydraulics]`` table and its ``cylinders`` table, its keys checked
-    (fluid, cylinders, circuits; nothing else), for either file form."""
+def hydraulics_tables(h) -> tuple[dict, dict, list]:
+    """The ``[hydraulics]`` table, its ``cylinders`` table and its circuits
+    array, the keys checked (fluid, cylinders, circuits; nothing else) and the
+    array non-empty, for either file form."""
     h = _table(h, "hydraulics")
     for key in h:
         if key not in ("fluid", "cylinders", "circuits"):
@@ -160,7 +161,11 @@ def hydraulics_tables(h) -> tuple[dict, dict]:
     for key in ("fluid", "cylinders", "circuits"):
         if key not in h:
             raise ParameterError(f"hydraulics.{key}", None, "missing; it is required")
-    return h, _table(h["cylinders"], "hydraulics.cylinders")
+    circuits = h["circuits"]
+    if not isinstance(circuits, list) or not circuits:
+        raise ParameterError("hydraulics.circuits", circuits,
+                             "must be a non-empty array of [[hydraulics.circuits]] tables")
+    return h, _table(h["cylinders"], "hydraulics.cylinders"), circuits
 
 
 def vehicle_from_dict(data: dict) -> Vehicle:
@@ -194,14 +199,10 @@ def vehicle_from_dict(data: dict) -> Vehicle:
             raise ParameterError(key, None, "missing; it is required")
     hyd = None
     if "hydraulics" in data:
-        h, cyl = hydraulics_tables(data["hydraulics"])
+        h, cyl, circuits = hydraulics_tables(data["hydraulics"])
         if set(cyl) != {"left", "right"}:
             raise ParameterError("hydraulics.cylinders", sorted(cyl),
                                  "must have exactly the tables 'left' and 'right'")
-        circuits = h["circuits"]
-        if not isinstance(circuits, list) or not circuits:
-            raise ParameterError("hydraulics.circuits", circuits,
-                                 "must be a non-empty array of [[hydraulics.circuits]] tables")
         built = []
         for i, c in enumerate(circuits):
             p = f"hydraulics.circuits[{i}]"

@@ -473,6 +473,23 @@ def road_block(road: Road, track_width: float, speed: float, name: str = "road",
                       name=name)
 
 
+def synthesis_grid(duration: float, fs: float, f_max: float | None = None):
+    """(n, df, k): samples of a record of ``duration`` [s] at ``fs`` [Hz], its
+    frequency step [Hz] and the synthesised bins k (1 <= k < n / 2, k df <=
+    ``f_max``, default fs / 2) of the spectral synthesis of road profiles."""
+    for name, value in (("duration", duration), ("fs", fs)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value <= 0:
+            raise ParameterError(name, value, "must be a finite number > 0 [s, Hz]")
+    n = int(round(duration * fs))
+    if not 4 <= n <= 2 ** 26:
+        raise ParameterError("duration * fs", duration * fs, "must give at least 4 samples (and at most 2^26)")
+    df = fs / n
+    f_max = fs / 2 if f_max is None else min(f_max, fs / 2)
+    k = np.arange(1, int(f_max / df) + 1)
+    return n, df, k[k < n // 2]
+
+
 def profiles(road: Road, track_width: float, speed: float, duration: float, fs: float,
              rng: np.random.Generator, f_max: float | None = None):
     """Correlated two-track road profiles in time: one realisation of the
@@ -511,13 +528,7 @@ def profiles(road: Road, track_width: float, speed: float, duration: float, fs: 
     if not isinstance(rng, np.random.Generator):
         raise ParameterError("rng", rng, "must be a numpy.random.Generator (seeded)")
     v = check_speed(speed)
-    n = int(round(duration * fs))
-    if n < 4:
-        raise ParameterError("duration * fs", duration * fs, "must give at least 4 samples")
-    df = fs / n
-    f_max = fs / 2 if f_max is None else min(f_max, fs / 2)
-    k = np.arange(1, int(f_max / df) + 1)
-    k = k[k < n // 2]
+    n, df, k = synthesis_grid(duration, fs, f_max)
     f = k * df
     t = np.arange(n) / fs
     parts, rates = [], []

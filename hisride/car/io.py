@@ -115,17 +115,13 @@ def _graph(c: dict, p: str) -> Network:
 
 
 def _hydraulics(h, corners) -> CarHydraulics:
-    h, cyl = hydraulics_tables(h)
+    h, cyl, circuits = hydraulics_tables(h)
     cylinders = []
     for name, data in cyl.items():
         if name not in corners:
             raise ParameterError(_join("hydraulics.cylinders", name), "table",
                                  f"must name a corner ({', '.join(corners)})")
         cylinders.append((name, _build(Cylinder, data, _join("hydraulics.cylinders", name))))
-    circuits = h["circuits"]
-    if not isinstance(circuits, list) or not circuits:
-        raise ParameterError("hydraulics.circuits", circuits,
-                             "must be a non-empty array of [[hydraulics.circuits]] tables")
     nets = []
     for i, c in enumerate(circuits):
         p = f"hydraulics.circuits[{i}]"

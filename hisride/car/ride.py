@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..iso2631 import weighting_abs
 from ..ride import adaptive_quad, check_road
-from ..road import check_speed, temporal_psd, track_coherence
+from ..road import check_speed, synthesis_grid, temporal_psd, track_coherence
 from ..vehicle import check_band, check_freqs_hz
 from .model import _solve, check_car, outputs
 from .params import Car
@@ -212,17 +212,7 @@ def corner_profiles(road, car: Car, speed: float, duration: float, fs: float,
         raise ParameterError("rng", rng, "must be a numpy.random.Generator (seeded)")
     check_car(car)
     v = check_speed(speed)
-    for name, value in (("duration", duration), ("fs", fs)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                not math.isfinite(value) or value <= 0:
-            raise ParameterError(name, value, "must be a finite number > 0 [s, Hz]")
-    n = int(round(duration * fs))
-    if not 4 <= n <= 2 ** 24:
-        raise ParameterError("duration * fs", duration * fs, "must give 4 to 2^24 samples")
-    df = fs / n
-    f_max = fs / 2 if f_max is None else min(f_max, fs / 2)
-    k = np.arange(1, int(f_max / df) + 1)
-    k = k[k < n // 2]
+    n, df, k = synthesis_grid(duration, fs, f_max)
     f = k * df
     s_mat = corner_spectral_matrix(road, car, f, v)
     lam, vec = np.linalg.eigh(s_mat)
