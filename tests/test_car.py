@@ -369,3 +369,35 @@ def test_hisride_lti_takes_a_car(roll_his):
     for bad in ({"road": "modal"}, {"reduce": True}):
         with pytest.raises(ParameterError):
             hisride.lti(roll_his, **bad)
+
+
+def test_frozen_start_path_finds_the_same_roots(roll_his, monkeypatch):
+    # with no LTI model the search starts from the frozen-stiffness iteration
+    from hisride.modes import roots as roots_mod
+    normal = exact_modes(roll_his)
+    monkeypatch.setattr(roots_mod, "lti_starts", lambda v: None)
+    frozen = exact_modes(roll_his)
+    assert frozen.labels == normal.labels
+    for m in normal:
+        assert abs(frozen[m.label].pole - m.pole) <= 1e-9 * abs(m.pole), m.label
+
+
+def test_overdamped_modes_of_a_heavily_valved_car(roll_his):
+    # valves 10x stiffer: the fluid bleeds slowly through them, and two of the
+    # structural roots are real (overdamped relaxations), found from the LTI
+    # model's real poles; the bounce mode (body and wheels on the tyres, the
+    # struts nearly locked) is the same root for the exact and the LTI model
+    def stiff(e):
+        return replace(e, resistance=10 * e.resistance) if hasattr(e, "resistance") else e
+    h = roll_his.hydraulics
+    nets = tuple(replace(n, edges=tuple(replace(e, elements=tuple(stiff(x) for x in e.elements))
+                                        for e in n.edges)) for n in h.circuits)
+    car = replace(roll_his, hydraulics=replace(h, circuits=nets))
+    ex, ss = exact_modes(car), hisride.lti_modes(car)
+    assert len(set(m.pole for m in ex)) == 7
+    assert sum(m.zeta >= 1 - 1e-12 for m in ex) >= 1          # real roots
+    for m in ex:
+        d = dynamic_stiffness(car, [m.pole])[0]
+        assert abs(np.linalg.det(d)) <= 1e-10 * np.prod(np.linalg.norm(d, axis=1))
+    assert ss.bounce.f_hz == pytest.approx(ex.bounce.f_hz, rel=1e-3)
+    assert 3.0 < ex.bounce.f_hz < 5.0

@@ -167,18 +167,12 @@ def _frozen_qep(v: Vehicle, omega: float):
     return m, c + khs.imag / w, k + kh
 
 
-def _qep_eigenvalues(m, c, k, real: bool = False) -> np.ndarray:
-    """Eigenvalues of s^2 M + s C + K in the upper half-plane (``real``: the
-    real ones too, each once)."""
+def _qep_eigenvalues(m, c, k) -> np.ndarray:
     n = m.shape[0]
     minv = np.linalg.inv(m)
     a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ c]])
     lam = np.linalg.eigvals(a)
-    keep = lam.imag > 1e-9 * np.abs(lam)
-    if real:
-        keep |= np.abs(lam.imag) <= 1e-9 * np.abs(lam)
-        lam = np.where(keep & (np.abs(lam.imag) <= 1e-9 * np.abs(lam)), lam.real + 0j, lam)
-    return lam[keep]
+    return lam[lam.imag > 1e-9 * np.abs(lam)]
 
 
 def frozen_starts(v: Vehicle) -> list:
@@ -332,33 +326,10 @@ def exact_modes(v: Vehicle, starts: dict | None = None) -> Modes:
                                f"({err})") from None
 
 
-#: Frequencies [Hz] at which the HIS stiffness of a Car is frozen to seed the search.
-CAR_FREEZE_HZ = (0.3, 0.7, 1.5, 3.0, 6.0, 12.0, 25.0, 50.0)
-
-
-def _car_starts(car: Car) -> list:
-    """More starts for a Car: every eigenvalue of the QEP frozen at each of
-    :data:`CAR_FREEZE_HZ` that lies within a factor 2 of its freezing frequency
-    (nearly self-consistent), oscillatory first, by |s|.  Heavily damped cars have few oscillatory frozen-at-zero eigenvalues;
-    the grid finds the modes whose stiffness the fluid changes with frequency."""
-    starts = []
-    extra = []
-    for f in CAR_FREEZE_HZ:
-        w = 2 * np.pi * f
-        lam = _qep_eigenvalues(*_frozen_qep(car, w), real=True)
-        extra += [complex(x) for x in lam if 0.5 * w <= abs(x) <= 2 * w]
-    osc = sorted((x for x in extra if abs(x.imag) > 1e-9 * abs(x)), key=abs)
-    real = sorted((x for x in extra if abs(x.imag) <= 1e-9 * abs(x)), key=abs)
-    out = []
-    for x in starts + osc + real:
-        if all(abs(x - y) > 1e-3 * abs(x) for y in out):
-            out.append(x)
-    return out[:3 * MAX_CANDIDATES]
-
-
 def _car_modes(car: Car):
-    """Exact modes of a :class:`~hisride.car.Car`: roots of det D(s) from the
-    frozen-stiffness starts (the QEP itself for a conventional car)."""
+    """Exact modes of a :class:`~hisride.car.Car`: roots of det D(s) polished
+    from the poles of its LTI model (the frozen-stiffness iteration if none can
+    be built); a conventional car's are the eigenvalues of its mechanics."""
     n_labels = len(frame(car).labels)
     if car.hydraulics is None:
         # the eigenvalues of the mechanics are exact; their eigenvectors separate
@@ -372,16 +343,8 @@ def _car_modes(car: Car):
         cands, real = (frozen_starts(car), []) if starts is None else starts
         roots = _polish(car, cands[:2 * MAX_CANDIDATES], required=0)
         if len(roots) < n_labels and real:
+            # an overdamped structural mode is a real root: the real poles start it
             _polish(car, real[:MAX_CANDIDATES], required=0, roots=roots)
-        if len(roots) < n_labels:
-            # a heavily damped car: seed the search across the band as well
-            _polish(car, [x for x in _car_starts(car) if
-                          all(abs(x - r) > 1e-3 * abs(x) for r in roots)],
-                    required=0, roots=roots)
-        if len(roots) < n_labels:
-            real = _qep_eigenvalues(*_frozen_qep(car, 0.0), real=True)
-            real = [x for x in real if abs(x.imag) <= 1e-9 * abs(x)]
-            _polish(car, sorted(real, key=abs)[:MAX_CANDIDATES], required=0, roots=roots)
     # Starts beyond the structural ones are only candidates: a search that stalled
     # (next to a pole of the fluid's impedance) is dropped, not reported.
     roots = [r for r in roots if _residual(car, r) <= 1e-10]
