@@ -297,8 +297,9 @@ class RoadFilter:
         om = 2 * np.pi * np.asarray(kappa, dtype=float)
         if self.gain == 0:   # the anti-phase part of identical tracks
             return np.zeros_like(om)
-        return 2 * np.exp(2 * _log_mag(np.log(self.gain), np.log(self.zeros),
-                                       np.log(self.poles), om))
+        out = 2 * np.exp(2 * _log_mag(np.log(self.gain), np.log(self.zeros),
+                                      np.log(self.poles), om.ravel()))
+        return out.reshape(om.shape)
 
     def ss(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, C) of the temporal filter at ``speed`` [m/s], as a cascade.

@@ -495,3 +495,11 @@ def test_ride_system_itself_refits_for_its_band(car):
     assert sys.nstates > ride_system(car, ROAD, 10.0).nstates
     assert rms_h2(sys)["bounce_acc_wk"] == pytest.approx(
         rms_quadrature(car, ROAD, 2.0)["bounce_acc_wk"], rel=0.02)
+
+
+def test_road_filter_psd_takes_a_scalar():
+    from hisride.road import road_filters
+    f_in, _ = road_filters(hisride.Road(), 1.5)
+    grid = f_in.psd(np.array([0.1, 0.2]))
+    assert np.ndim(f_in.psd(0.1)) == 0
+    assert float(f_in.psd(0.1)) == pytest.approx(grid[0], rel=1e-15)
