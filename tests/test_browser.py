@@ -324,6 +324,41 @@ def test_modal_table_rows(shown, report):
     assert rows[1][2].startswith("1.11") and rows[2][2].startswith("2.05")
 
 
+@pytest.fixture(scope="module")
+def car_report(tmp_path_factory):
+    from hisride.report_car import build_car_report
+    return build_car_report(hisride.preset("full_car_roll_his"),
+                            tmp_path_factory.mktemp("browser-car") / "hisride-report", quiet=True)
+
+
+def _load(browser, report):
+    browser.open((report.out / "index.html").resolve().as_uri())
+    page = browser.evaluate("""(() => ({
+        title: document.title,
+        images: Array.from(document.images).map(i => ({
+            complete: i.complete, width: i.naturalWidth, shown: i.getBoundingClientRect().width})),
+        tables: Array.from(document.querySelectorAll('table')).map(t => ({
+            heading: (() => { let e = t.previousElementSibling;
+                              while (e && !/^H[1-6]$/.test(e.tagName)) e = e.previousElementSibling;
+                              return e ? e.innerText : null; })(),
+            rows: t.rows.length}))
+    }))()""")
+    page["errors"] = browser.errors(browser.loaded_at)
+    return page
+
+
+def test_full_car_report_in_the_browser(browser, car_report):
+    page = _load(browser, car_report)
+    assert page["title"] == "hisride report: full_car_roll_his"
+    assert len(page["images"]) == len(car_report.results["figures"]) >= 9
+    assert all(i["complete"] and i["width"] > 0 and i["shown"] > 0 for i in page["images"])
+    assert page["errors"] == []
+    headings = {t["heading"] for t in page["tables"]}
+    assert {"Modes (exact roots of det D(s))", "Stiffness"} <= headings
+    assert any(h and h.startswith("Ride") for h in headings)
+    assert all(t["rows"] > 1 for t in page["tables"])
+
+
 def test_screenshot(shown):
     path = shown["screenshot"]
     data = path.read_bytes()
