@@ -599,3 +599,59 @@ def test_an_empty_or_reversed_band_is_refused():
     for bad in ((20.0, 20.0), (20.0, 0.5), (-1.0, 20.0)):
         with pytest.raises(hisride.ParameterError, match="low < high"):
             check_band(bad)
+
+
+def test_quadrature_ignores_breakpoints_outside_its_interval():
+    """Breakpoints outside (a, b) (modes above the band) must not extend the
+    interval: int_1^2 x dx = 1.5 whatever points are offered."""
+    from hisride.ride import adaptive_quad
+    val, _ = adaptive_quad(lambda x: x[:, None], 1.0, 2.0, rtol=1e-12,
+                           breakpoints=(0.25, 0.5, 1.5, 3.0, 1.0))
+    assert val[0] == pytest.approx(1.5, rel=1e-12)
+
+
+def test_h2_names_the_outputs_with_feedthrough():
+    """White noise through a feedthrough has infinite variance: the error names
+    exactly the outputs that have one."""
+    import control
+    from hisride.errors import ModelError
+    sys = control.ss([[-1.0]], [[1.0]], [[1.0], [1.0]], [[0.0], [0.5]], outputs=["a", "b"])
+    with pytest.raises(ModelError, match=r"\['b'\]"):
+        hisride.rms_h2(sys)
+
+
+def test_the_frequency_limit_is_inclusive():
+    """MAX_FREQS frequencies per call are accepted, one more is refused."""
+    from hisride.vehicle import MAX_FREQS, check_freqs_hz
+    assert check_freqs_hz(np.zeros(MAX_FREQS)).size == MAX_FREQS
+    with pytest.raises(hisride.ParameterError):
+        check_freqs_hz(np.zeros(MAX_FREQS + 1))
+
+
+def test_label_coordinates_measure_roll_and_pitch_at_the_corners():
+    """The label coordinates express roll and pitch as the displacement they give
+    at the corners: half the track times theta, half the wheelbase times phi (so
+    body and wheel coordinates are comparable in metres)."""
+    from hisride.modes.identify import frame
+    car = hisride.preset("full_car_roll_his")
+    fr = frame(car)
+    shape = np.zeros(len(car.dofs))
+    shape[car.dofs.index("theta")] = 1.0
+    assert fr.coords[fr.labels.index("roll")] @ shape == pytest.approx(0.74)
+    shape[:] = 0.0
+    shape[car.dofs.index("phi")] = 1.0
+    assert fr.coords[fr.labels.index("pitch")] @ shape == pytest.approx((1.13 + 1.47) / 2)
+
+
+def test_a_layout_off_the_rectangle_labels_its_wheels_by_corner():
+    """Four corners not on two axles and two sides (a diamond) have no
+    four-wheel patterns: each wheel mode is named by its corner."""
+    from hisride.car.params import Car, CarBody, CarCorner
+    from hisride.modes.identify import wheel_patterns
+    corners = tuple(CarCorner(n, x, y, 40.0, 2e5, 0.0, 2e4, 1000.0) for n, x, y in
+                    (("front", 1.2, 0.0), ("rear", -1.2, 0.0), ("left", 0.0, 0.7),
+                     ("right", 0.0, -0.7)))
+    car = Car("diamond", CarBody(800.0, 300.0, 900.0), corners)
+    labels, patterns = wheel_patterns(car)
+    assert labels == ("hop_front", "hop_rear", "hop_left", "hop_right")
+    np.testing.assert_array_equal(patterns, np.eye(4))
