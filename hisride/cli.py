@@ -1,7 +1,8 @@
 """The ``hisride`` command line: a thin layer over the library.
 
-Every command takes ``--vehicle FILE.toml`` (default: the embedded canonical
-car) and most take ``--json``.  The contract of :func:`main`:
+Every command but ``weighting`` and ``vehicle`` takes ``--vehicle FILE.toml``
+(a half-car file or a corner-form file; default: the embedded canonical car)
+and most take ``--json``.  The contract of :func:`main`:
 
 * bad input, an unusable model or a non-finite result: one line on stderr
   (``hisride: error: ...``, naming the flag, the value and what is allowed),
@@ -618,8 +619,9 @@ def _cmd_vehicle(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hisride`` command."""
-    p = _Parser(prog="hisride", description="Ride analysis of half-cars with hydraulically "
-                                            "interconnected suspensions.")
+    p = _Parser(prog="hisride", description="Ride analysis of vehicles (half-cars and cars of "
+                                            "any corners) with hydraulically interconnected "
+                                            "suspensions.")
     p.add_argument("--version", action="version", version=f"hisride {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -631,7 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .road import SPEED_RANGE
     speed_help = f"{SPEED_RANGE[0]:g} <= V <= {SPEED_RANGE[1]:g}"
-    sp = sub.add_parser("modes", help="modes of the HIS car and its two equivalent cars")
+    sp = sub.add_parser("modes", help="modes of the HIS car and its equivalent cars")
     common(sp)
     sp.add_argument("--method", choices=["exact", "ss"], default="exact",
                     help="exact roots of det D(s) (default) or poles of the LTI model")
