@@ -364,17 +364,22 @@ def vehicle_from_toml(text: str, source: str = "<string>") -> Vehicle:
         The text nests too deeply, is not valid TOML, or a field is unknown,
         missing, of the wrong type or out of range.
     """
+    return vehicle_from_dict(parse_toml(text, source))
+
+
+def parse_toml(text: str, source: str = "<string>") -> dict:
+    """The parsed structure of a vehicle file's text (either form), after the
+    structure checks; a ParameterError naming ``source`` when it is not TOML."""
     if not isinstance(text, str):
         raise ParameterError("vehicle file", source, "must be TOML text (a str)")
     _check_structure(text, source)
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ParameterError("vehicle file", source, f"is not valid TOML ({err})") from None
     except ValueError:          # Python's limit on int(str) (4300 digits by default)
         raise ParameterError("vehicle file", source, "holds an integer too long to read "
                              "(thousands of digits); no parameter needs one") from None
-    return vehicle_from_dict(data)
 
 
 def load_vehicle(path) -> Vehicle:

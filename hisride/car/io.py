@@ -33,18 +33,11 @@ from importlib import resources
 
 from ..errors import ParameterError
 from ..io import (_array, _build, _check_depth, _element, _fmt, _inline, _join, _section, _table,
-                  hydraulics_tables, read_vehicle_text, vehicle_from_dict, vehicle_to_toml)
-from ..io import _check_structure
+                  hydraulics_tables, parse_toml, read_vehicle_text, vehicle_from_dict,
+                  vehicle_to_toml)
 from ..params import Accumulator, Branch, Cylinder, Fluid, Vehicle, _check_name
 from .params import (MAX_CORNERS, AntiRollBar, BodyPoint, Car, CarBody, CarCorner,
                      CarHydraulics, Edge, Network, Tap)
-
-import sys
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 __all__ = ["PRESETS", "car_from_dict", "car_to_toml", "from_dict", "from_toml", "load",
            "preset", "preset_text", "to_toml"]
@@ -195,16 +188,7 @@ def from_dict(data: dict):
 
 def from_toml(text: str, source: str = "<string>"):
     """A Vehicle or a Car from TOML text, whichever form it is in."""
-    if not isinstance(text, str):
-        raise ParameterError("vehicle file", source, "must be TOML text (a str)")
-    _check_structure(text, source)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError("vehicle file", source, f"is not valid TOML ({err})") from None
-    except ValueError:
-        raise ParameterError("vehicle file", source, "holds an integer too long to read") from None
-    return from_dict(data)
+    return from_dict(parse_toml(text, source))
 
 
 def load(path):
