@@ -175,8 +175,7 @@ def _car_modes(args, car) -> int:
         _dump(data)
         return 0
     print(f"{'vehicle':<22} {'mode':<12} {'f_n [Hz]':>9} {'zeta [-]':>9}")
-    for name, modes in [("his" if car.is_his else "car", fl.modes)] + \
-            [(n, e.modes) for n, e in fl.equivalents.items()]:
+    for name, modes in fl.all_modes.items():
         for m in modes:
             print(f"{name:<22} {m.label:<12} {m.f_hz:9.4f} {m.zeta:9.4f}")
     for n, e in fl.equivalents.items():
@@ -441,7 +440,7 @@ def _car_rms(args, car, road, speeds, band) -> int:
             sys_ = car_lti(c, band_hz=band)
             vehicles[name] = {f"{v:g}": car_rms_h2(c, road, v, band, sys=sys_) for v in speeds}
     else:
-        vehicles = car_rms_table(fl.cars, road, speeds, band)
+        vehicles = car_rms_table(fl.cars, road, speeds, band, resonances=fl.resonances())
     data = {"band_hz": list(band), "method": args.method, "road": road.as_dict(),
             "vehicles": vehicles}
     _check_finite(data, "RMS")

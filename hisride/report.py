@@ -295,9 +295,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     speeds = tuple(check_speed(s) for s in speeds)
     if not speeds or len(set(speeds)) != len(speeds):
         raise ParameterError("speeds", speeds, "must be one or more distinct speeds [m/s]")
-    band = check_band(band_hz)
-    if not np.isfinite(band[1]):
-        raise ParameterError("band_hz", band_hz, "must be finite for the report")
+    band = check_band(band_hz, finite="for the report")
     planned = report_files(speeds)
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)

@@ -98,7 +98,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         fl = car_fleet(car)
         cars = fl.cars
         subject = next(iter(cars))
-        all_modes = {subject: fl.modes, **{n: e.modes for n, e in fl.equivalents.items()}}
+        all_modes = fl.all_modes
         progress("exact modes and equivalent cars")
         # keyed as ``hisride stiffness --json``: the subject is "car"
         tables = {("car" if n == subject else n): stiffness(c) for n, c in cars.items()}
@@ -106,7 +106,8 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         dyn = {n: dynamic_stiffness_table(c, f) for n, c in cars.items()}
         progress("stiffness tables")
         from .car.ride import car_rms_table
-        rms = car_rms_table(cars, road, speeds, band)
+        resonances = fl.resonances()
+        rms = car_rms_table(cars, road, speeds, band, resonances=resonances)
         progress("RMS by quadrature of the exact model on the four-wheel road")
         figures = []
         fig, _ = plot_corner_frf(f, {n: frf(c, f) for n, c in cars.items()}, car)
@@ -137,7 +138,6 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         progress("figures")
         from .car.ride import car_response_psd, filtering_speeds, rms_against_speed
         from .plots import plot_response_psd, plot_wheelbase_filtering
-        resonances = {n: [m.f_hz for m in mo] for n, mo in all_modes.items()}
         marks = filtering_speeds(car, fl.modes)
         if car.has_pitch:
             # a figure's accuracy (each mean square to 0.1 %) keeps this step short

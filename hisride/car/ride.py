@@ -179,12 +179,22 @@ def car_rms_quadrature(car: Car, road, speed: float, band_hz=(0.0, 20.0), rtol: 
     return out
 
 
-def car_rms_table(cars: dict, road, speeds, band_hz=(0.0, 20.0), rtol: float = 1e-5) -> dict:
-    """{car name: {f"{speed:g}": RMS dict}} by :func:`car_rms_quadrature`."""
+def car_rms_table(cars: dict, road, speeds, band_hz=(0.0, 20.0), rtol: float = 1e-5,
+                  resonances: dict | None = None) -> dict:
+    """{car name: {f"{speed:g}": RMS dict}} by :func:`car_rms_quadrature`;
+    ``resonances`` {car name: [Hz]} (default: each car's exact modes, found
+    once per car, not once per speed)."""
+    from ..modes.roots import exact_modes
     from ..ride import check_speeds
     speeds = check_speeds(speeds)
-    return {name: {f"{v:g}": car_rms_quadrature(car, road, v, band_hz, rtol) for v in speeds}
-            for name, car in cars.items()}
+    out = {}
+    for name, car in cars.items():
+        res = (resonances or {}).get(name)
+        if res is None:
+            res = [m.f_hz for m in exact_modes(check_car(car))]
+        out[name] = {f"{v:g}": car_rms_quadrature(car, road, v, band_hz, rtol, res)
+                     for v in speeds}
+    return out
 
 
 def corner_profiles(road, car: Car, speed: float, duration: float, fs: float,

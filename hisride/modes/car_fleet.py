@@ -221,6 +221,16 @@ class CarFleet:
         key = "his" if self.car.hydraulics is not None else "car"
         return {key: self.car, **{n: e.car for n, e in self.equivalents.items()}}
 
+    @property
+    def all_modes(self) -> dict:
+        """{car name: CarModes}, keyed as :attr:`cars`."""
+        key = next(iter(self.cars))
+        return {key: self.modes, **{n: e.modes for n, e in self.equivalents.items()}}
+
+    def resonances(self) -> dict:
+        """{car name: [f_n of each mode, Hz]}: breakpoints for quadrature."""
+        return {n: [m.f_hz for m in mo] for n, mo in self.all_modes.items()}
+
     def as_dict(self) -> dict:
         """The JSON form of ``hisride modes --json`` for a corner-form car."""
         if self.car.hydraulics is None:
