@@ -118,9 +118,12 @@ def test_the_his_stiffens_roll_and_leaves_pitch_and_warp(roll_his, arb_car):
 def test_his_strut_stiffness_per_unit_pattern(roll_his):
     # The HIS's static stiffness in strut space, on unit strut-extension patterns
     # (same units for every pattern): warp and pitch are a few percent of roll at most.
+    from hisride.modes.car_fleet import strut_stiffness
+    ks = strut_stiffness(roll_his)
+    # it is the strut-space form of K_his(0): L^T K_s L gives K_his(0) back
     rows = mech.strut_rows(roll_his)
-    pinv = np.linalg.pinv(rows)
-    ks = pinv.T @ his_matrix(roll_his, [0.0])[0].real @ pinv
+    np.testing.assert_allclose(rows.T @ ks @ rows, his_matrix(roll_his, [0.0])[0].real,
+                               rtol=1e-10, atol=1e-10 * np.abs(ks).max())
     x = np.array([c.x for c in roll_his.corners])
     y = np.array([c.y for c in roll_his.corners])
     pats = {"bounce": np.ones(4), "pitch": np.sign(x), "roll": np.sign(y),

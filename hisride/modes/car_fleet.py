@@ -32,7 +32,7 @@ from .identify import CarModes
 from .roots import exact_modes
 
 __all__ = ["CAR_EQUIVALENTS", "CarEquivalent", "CarFleet", "car_equivalent", "car_fleet",
-           "roll_split"]
+           "roll_split", "strut_stiffness"]
 
 CAR_EQUIVALENTS = ("equivalent_bounce", "equivalent_roll", "equivalent_realistic")
 
@@ -68,28 +68,29 @@ def _conventional(car: Car, k: float, c: float, bars=(), suffix="conventional") 
                car.body_points)
 
 
+def strut_stiffness(car: Car) -> np.ndarray:
+    """K_s, the HIS's static stiffness in strut space [N/m]: K_his(0) = L^T K_s L
+    (L the strut rows, full row rank, so K_s = L^+T K_his(0) L^+ exactly)."""
+    pinv = np.linalg.pinv(strut_rows(car))
+    return pinv.T @ his_matrix(car, [0.0])[0].real @ pinv
+
+
 def _corner_static(car: Car) -> float:
     """A start for k_e: the HIS car's static strut stiffness per corner, bounce pattern."""
     n = len(car.corners)
-    rows = strut_rows(car)
-    k_his = his_matrix(car, [0.0])[0].real
-    # strut-space stiffness of the HIS seen as n springs: e^T K e / n for e = 1
-    pinv = np.linalg.pinv(rows)
-    k_struts = pinv.T @ k_his @ pinv
+    # the HIS seen as n springs: e^T K_s e / n for e = 1
     return max(float(np.mean([c.spring_stiffness for c in car.corners]) +
-                     np.ones(n) @ k_struts @ np.ones(n) / n), 1e3)
+                     np.ones(n) @ strut_stiffness(car) @ np.ones(n) / n), 1e3)
 
 
 def roll_split(car: Car) -> dict:
     """{axle x [m]: share} of the HIS's static roll moment taken at each axle.
 
     With the wheels held and the body rolled by theta, each strut extends by
-    e_i = y_i theta; the HIS forces F = -K_s e (K_s its static strut-space
-    stiffness) give the axle moments sum y_i F_i.
+    e_i = y_i theta; the HIS forces F = -K_s e (K_s: :func:`strut_stiffness`)
+    give the axle moments sum y_i F_i.
     """
-    rows = strut_rows(car)
-    pinv = np.linalg.pinv(rows)
-    k_struts = pinv.T @ his_matrix(car, [0.0])[0].real @ pinv
+    k_struts = strut_stiffness(car)
     y = np.array([c.y for c in car.corners])
     x = np.array([c.x for c in car.corners])
     moments = y * (k_struts @ y)
