@@ -34,6 +34,7 @@ from ..ride import check_road, rms_h2
 from ..road import check_speed, fit_band_for, road_block
 from ..vehicle import check_band
 from .lti import car_lti
+from .mechanics import geometry
 from .model import check_car
 from .params import Car
 from .ride import car_rms_keys
@@ -131,9 +132,9 @@ def car_ride_system(car: Car, road, speed: float, sys=None, band_hz=(0.0, 20.0),
               weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
               weighting_block("We", "roll_acc", "roll_acc_we"),
               weighting_block("We", "pitch_acc", "pitch_acc_we")]
-    for p in car.body_points:
+    for p, row in zip(car.body_points, geometry(car, car.body_points)):
         # z_b = z + y theta - x phi at the point, in acceleration
-        blocks.append(control.ss([], [], [], [[1.0, p.y, -p.x]],
+        blocks.append(control.ss([], [], [], [row],
                                  inputs=["bounce_acc", "roll_acc", "pitch_acc"],
                                  outputs=[f"point_acc_{p.name}"], name=f"point_{p.name}"))
         blocks.append(weighting_block("Wk", f"point_acc_{p.name}", f"point_acc_wk_{p.name}"))

@@ -29,13 +29,16 @@ __all__ = ["geometry", "strut_rows", "mass_matrix", "damping_matrix", "stiffness
            "road_stiffness", "road_damping", "bar_matrix"]
 
 
-def geometry(car) -> np.ndarray:
-    """G, shape (n_corners, n_body): body-point rise per unit of (z, theta, phi)."""
-    cols = [np.ones(len(car.corners))]
+def geometry(car, points=None) -> np.ndarray:
+    """G, shape (n_points, n_body): the rise of body points per unit of the body
+    DOFs (z, theta, phi) the car has, z + y theta - x phi; ``points`` are
+    objects with ``x`` and ``y`` (default the corners, e.g. body points)."""
+    points = car.corners if points is None else points
+    cols = [np.ones(len(points))]
     if car.has_roll:
-        cols.append([c.y for c in car.corners])
+        cols.append([p.y for p in points])
     if car.has_pitch:
-        cols.append([-c.x for c in car.corners])
+        cols.append([-p.x for p in points])
     return np.column_stack(cols).astype(float)
 
 

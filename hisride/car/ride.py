@@ -38,7 +38,8 @@ from ..iso2631 import weighting_abs
 from ..ride import adaptive_quad, check_road
 from ..road import check_speed, synthesis_grid, temporal_psd, track_coherence
 from ..vehicle import check_band, check_freqs_hz
-from .model import _solve, check_car, outputs
+from .mechanics import geometry
+from .model import _solve, check_car, output_names, outputs
 from .params import Car
 
 __all__ = ["car_rms_keys", "corner_spectral_matrix", "car_response_psd", "car_rms_quadrature",
@@ -84,12 +85,7 @@ def _output_rows(car: Car, s, t):
     h = outputs(car, s, t)                                     # (n, n_out, n_c)
     if car.body_points:
         n = len(car.corners)
-        cols = [np.ones(len(car.body_points))]
-        if car.has_roll:
-            cols.append([p.y for p in car.body_points])
-        if car.has_pitch:
-            cols.append([-p.x for p in car.body_points])
-        g = np.column_stack(cols)
+        g = geometry(car, car.body_points)
         pts = s[:, None, None] ** 2 * np.einsum("pb,nbk->npk", g, t[:, n:])
         h = np.concatenate([h, pts], axis=1)
     return h
@@ -110,7 +106,6 @@ def car_response_psd(car: Car, road, speed: float, freqs_hz, bound: bool = False
         s_y = np.einsum("nij,njk,nik->ni", np.abs(h), np.abs(s_xi), np.abs(h))
     else:
         s_y = np.einsum("nij,njk,nik->ni", h, s_xi, np.conj(h)).real  # H S H^H, diagonal
-    from .model import output_names
     names = list(output_names(car)) + [f"point_acc_{p.name}" for p in car.body_points]
     raw = {name: s_y[:, i] for i, name in enumerate(names)}
     wk2, we2 = weighting_abs("Wk", f) ** 2, weighting_abs("We", f) ** 2

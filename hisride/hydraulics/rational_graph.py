@@ -47,9 +47,7 @@ from .rational import (DEFAULT_BRANCHES, DEFAULT_SEGMENTS, FLOW_UNIT, PRESSURE_U
 __all__ = ["graph_lumped", "graph_block", "graph_volume_stiffness", "graph_state_count"]
 
 
-def _check(value, cls, where: str):
-    if not isinstance(value, cls):
-        raise ParameterError(where, value, f"must be a {cls.__name__}")
+_check = graph._check
 
 
 def graph_lumped(net: GraphNetwork, hyd: CarHydraulics, branches: int = DEFAULT_BRANCHES,
