@@ -39,7 +39,7 @@ from .io import typical
 from .params import Vehicle
 from .mechanics import DOFS
 from .statespace import MAX_BRANCHES
-from .modes import fleet
+from .modes import Fleet, fleet
 from .summary import EQUIVALENTS, missing_equivalents, non_finite, with_missing
 from .vehicle import INPUTS, check_band, check_freqs_hz, frf
 
@@ -103,20 +103,6 @@ def _any_vehicle(args):
     return typical() if args.vehicle is None else load(args.vehicle)
 
 
-def _half_car(v, args):
-    """``v`` if it is a half-car; a corner-form car is refused in one line."""
-    if not isinstance(v, Vehicle):
-        raise ParameterError("--vehicle", args.vehicle,
-                             f"is a corner-form car; '{args.command}' takes half-car files "
-                             "for now (full cars: modes, frf, check, rms, stiffness, report, vehicle)")
-    return v
-
-
-def _vehicle(args):
-    """The --vehicle file as a half-car (see :func:`_half_car`)."""
-    return _half_car(_any_vehicle(args), args)
-
-
 def _check_finite(obj, what: str = "result") -> None:
     """The CLI's last line of defence: no NaN or infinity is ever printed."""
     path = non_finite(obj)
@@ -137,8 +123,13 @@ class _CliWarning(UserWarning):
     """A warning of the command line itself (e.g. a car left out)."""
 
 
+def _missing(fl) -> dict:
+    """{name: reason} of the equivalents a Fleet or a CarFleet lacks."""
+    return missing_equivalents(fl) if isinstance(fl, Fleet) else dict(fl.errors)
+
+
 def _warn_missing(fl) -> None:
-    for name, why in missing_equivalents(fl).items():
+    for name, why in _missing(fl).items():
         _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
 
 
@@ -158,17 +149,20 @@ def modal_table(fl) -> str:
     return "\n".join(lines)
 
 
-def _fleet(args, **kw):
-    fl = fleet(_vehicle(args), **kw)
+def _fleet(v, **kw):
+    """The fleet of ``v`` (a Fleet for a half-car, a CarFleet for a corner-form
+    car), each missing equivalent warned in one line."""
+    if isinstance(v, Vehicle):
+        fl = fleet(v, **kw)
+    else:
+        from .modes.car_fleet import car_fleet
+        fl = car_fleet(v, **kw)
     _warn_missing(fl)
     return fl
 
 
 def _car_modes(args, car) -> int:
-    from .modes.car_fleet import car_fleet
-    fl = car_fleet(car, method=args.method)
-    for name, why in fl.errors.items():
-        _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+    fl = _fleet(car, method=args.method)
     data = fl.as_dict()
     _check_finite(data, "mode")
     if args.json:
@@ -188,7 +182,7 @@ def _cmd_modes(args) -> int:
     v = _any_vehicle(args)
     if not isinstance(v, Vehicle):
         return _car_modes(args, v)
-    fl = _fleet(args, method=args.method)
+    fl = _fleet(v, method=args.method)
     data = fl.as_dict()
     _check_finite(data, "mode")
     if args.json:
@@ -208,19 +202,15 @@ def _frf_table(t, dofs, inputs) -> dict:
 def _cmd_frf(args) -> int:
     freqs = _freqs(args.freqs)
     v = _any_vehicle(args)
+    fl = _fleet(v)
+    missing = _missing(fl)
     if isinstance(v, Vehicle):
-        fl = _fleet(args)
-        dofs, inputs, missing = DOFS, INPUTS, missing_equivalents(fl)
+        dofs, inputs = DOFS, INPUTS
         vehicles = {name: _frf_table(frf(veh, freqs, method=args.method), DOFS, INPUTS)
                     for name, veh in fl.vehicles.items()}
     else:
         from .car.lti import car_lti, lti_frf
         from .car.model import frf as car_frf
-        from .modes.car_fleet import car_fleet
-        fl = car_fleet(v)
-        missing = fl.errors
-        for name, why in missing.items():
-            _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
         dofs, inputs = v.dofs, v.corner_names
 
         def one(c):
@@ -316,7 +306,7 @@ def _cmd_check(args) -> int:
     v = _any_vehicle(args)
     if not isinstance(v, Vehicle):
         return _car_check(args, v, band)
-    fl = _fleet(args)
+    fl = _fleet(v)
     order = {} if args.branches is None else {"branches": args.branches}
     per, wide, n_states, systems = {}, {}, {}, {}
     with warnings.catch_warnings(record=True) as missed:
@@ -426,12 +416,9 @@ def _print_rms(data, band, method, road) -> None:
 
 def _car_rms(args, car, road, speeds, band) -> int:
     from .car.ride import car_rms_table
-    from .modes.car_fleet import car_fleet
     if not math.isfinite(band[1]):
         raise ParameterError("--band", args.band, "must be finite for a corner-form car")
-    fl = car_fleet(car)
-    for name, why in fl.errors.items():
-        _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+    fl = _fleet(car)
     if args.method == "h2":
         from .car.h2 import car_rms_h2
         from .car.lti import car_lti
@@ -465,7 +452,7 @@ def _cmd_rms(args) -> int:
     v = _any_vehicle(args)
     if not isinstance(v, Vehicle):
         return _car_rms(args, v, road, speeds, band)
-    fl = _fleet(args)
+    fl = _fleet(v)
     table = rms_table(fl.vehicles, road, speeds, band, method=args.method,
                       resonances=fl.resonances())
     data = table.as_dict()
@@ -539,15 +526,12 @@ def _cmd_stiffness(args) -> int:
     from .car.stiffness import STIFFNESS_UNITS, stiffness
     v = _any_vehicle(args)
     if isinstance(v, Vehicle):
-        fl = _fleet(args)
+        fl = _fleet(v)
         cars = {"car": v, **{n: e.vehicle for n, e in fl.equivalents.items()}}
     else:
-        from .modes.car_fleet import car_fleet
         cars = {"car": v}
-        if v.is_his:
-            fl = car_fleet(v)
-            for name, why in fl.errors.items():
-                _warn(f"no {name.replace('_', ' ')} car, left out of the results: {why}")
+        if v.is_his:   # a conventional car has no equivalents: skip the mode search
+            fl = _fleet(v)
             cars.update({n: e.car for n, e in fl.equivalents.items()})
     data = {name: stiffness(car) for name, car in cars.items()}
     _check_finite(data, "stiffness")
