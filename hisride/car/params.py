@@ -73,6 +73,15 @@ def _ident(where: str, value) -> str:
     return value
 
 
+def _position(obj) -> None:
+    """Check ``obj.x`` and ``obj.y``: finite numbers in [-1000, 1000] m."""
+    for name in ("x", "y"):
+        _number(obj, name, unit="m", positive=False)
+        if abs(getattr(obj, name)) > 1e3:
+            raise ParameterError(f"{type(obj).__name__}.{name}", getattr(obj, name),
+                                 "must be a finite number in [-1000, 1000] m")
+
+
 @dataclass(frozen=True)
 class CarBody:
     """The sprung mass.
@@ -127,11 +136,7 @@ class CarCorner:
 
     def __post_init__(self):
         _ident("CarCorner.name", self.name)
-        for name in ("x", "y"):
-            _number(self, name, unit="m", positive=False)
-            if abs(getattr(self, name)) > 1e3:
-                raise ParameterError(f"CarCorner.{name}", getattr(self, name),
-                                     "must be a finite number in [-1000, 1000] m")
+        _position(self)
         for name in ("unsprung_mass", "tyre_stiffness", "tyre_damping", "spring_stiffness",
                      "damper"):
             _number(self, name)
@@ -203,11 +208,7 @@ class BodyPoint:
 
     def __post_init__(self):
         _ident("BodyPoint.name", self.name)
-        for name in ("x", "y"):
-            _number(self, name, unit="m", positive=False)
-            if abs(getattr(self, name)) > 1e3:
-                raise ParameterError(f"BodyPoint.{name}", getattr(self, name),
-                                     "must be a finite number in [-1000, 1000] m")
+        _position(self)
 
 
 @dataclass(frozen=True)
