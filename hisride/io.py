@@ -436,6 +436,8 @@ def _section(lines: list, header: str, obj, comments: bool) -> None:
     lines.append("")
     lines.append(f"[{header}]")
     for f in dataclasses.fields(obj):
+        if getattr(obj, f.name) is None:            # an optional field not given
+            continue
         unit = FIELD_UNITS.get(f.name) if comments else None
         comment = f"  # {unit} {_COMMENTS.get(f.name, '')}".rstrip() if unit else ""
         lines.append(f"{f.name} = {_fmt(getattr(obj, f.name))}{comment}")

@@ -54,7 +54,17 @@ diameter            m           1e-5     10       0.025
 gas_volume          m^3         1e-9     10       8e-4
 pressure            Pa          1e2      1e10     1.5e6
 polytropic_index    -           1        2        1.4
+cg_height           m           1e-3     10       0.55 (handling, optional)
+yaw_inertia         kg m^2      1e-6     1e8      2400 (handling, optional)
+roll_centre_height  m           -10      10       0.05 (handling, optional)
+cornering_stiffness N/rad       1        1e8      6e4 (handling, optional)
+load_sensitivity    1/N         0        1e-2     5e-5 (handling, optional)
+unsprung_cg_height  m           0        10       0.3 (handling, optional)
 ==================  ==========  =======  =======  =============
+
+The handling fields are optional (``None``: not given); only the handling
+analyses (:mod:`hisride.handling`) read them, so they never change a ride
+number.
 
 Relations checked as well: rod < bore; the two ports of a circuit differ and
 no chamber belongs to two circuits (so there are at most two circuits);
@@ -97,6 +107,8 @@ FIELD_UNITS = {
     "bore": "m", "rod": "m", "volume_lower": "m^3", "volume_upper": "m^3",
     "resistance": "Pa s/m^3", "length": "m", "diameter": "m",
     "gas_volume": "m^3", "pressure": "Pa", "polytropic_index": "-",
+    "cg_height": "m", "yaw_inertia": "kg m^2", "roll_centre_height": "m",
+    "cornering_stiffness": "N/rad", "load_sensitivity": "1/N", "unsprung_cg_height": "m",
 }
 
 #: Closed plausibility range (min, max) of every numeric field, in the unit
@@ -112,7 +124,22 @@ FIELD_BOUNDS = {
     "volume_lower": (1e-9, 10.0), "volume_upper": (1e-9, 10.0),
     "resistance": (1.0, 1e15), "length": (1e-4, 1e3), "diameter": (1e-5, 10.0),
     "gas_volume": (1e-9, 10.0), "pressure": (1e2, 1e10), "polytropic_index": (1.0, 2.0),
+    "cg_height": (1e-3, 10.0), "yaw_inertia": (1e-6, 1e8), "roll_centre_height": (-10.0, 10.0),
+    "cornering_stiffness": (1.0, 1e8), "load_sensitivity": (0.0, 1e-2),
+    "unsprung_cg_height": (0.0, 10.0),
 }
+
+#: The optional handling fields of a body and of a corner (``None``: not given).
+BODY_HANDLING_FIELDS = ("cg_height", "yaw_inertia")
+CORNER_HANDLING_FIELDS = ("roll_centre_height", "cornering_stiffness", "load_sensitivity",
+                          "unsprung_cg_height")
+
+
+def _optional(obj, names) -> None:
+    """Check each of ``names`` on ``obj`` that is not None (see :func:`_number`)."""
+    for name in names:
+        if getattr(obj, name) is not None:
+            _number(obj, name)
 
 _BOUND_NOTES = {"polytropic_index": " (1 isothermal, 1.4 adiabatic air)"}
 
@@ -281,18 +308,27 @@ class Body:
     track_width : float
         Lateral distance between the two tyre tracks on the road, B [m]; it sets
         the coherence of the two road inputs.
+    cg_height : float or None
+        Height of the body's centre of mass above the ground h [m]; needed by
+        the handling analyses only (:mod:`hisride.handling`).
+    yaw_inertia : float or None
+        Yaw moment of inertia of the whole car about z through the CG
+        [kg m^2] (handling; a half-car has no yaw model).
     """
 
     mass: float
     roll_inertia: float
     half_spacing: float
     track_width: float
+    cg_height: float | None = None
+    yaw_inertia: float | None = None
 
     def __post_init__(self):
         _number(self, "mass")
         _number(self, "roll_inertia")
         _number(self, "half_spacing")
         _number(self, "track_width")
+        _optional(self, BODY_HANDLING_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -313,6 +349,9 @@ class Corner:
     damper : float
         Conventional suspension damper c_s [N s/m], >= 0 (default 0: the HIS
         car's damping comes from its valves).
+    roll_centre_height, cornering_stiffness, load_sensitivity, unsprung_cg_height
+        Optional handling data (:class:`hisride.car.CarCorner` documents them);
+        ``None`` is not given.
     """
 
     unsprung_mass: float
@@ -320,6 +359,10 @@ class Corner:
     tyre_damping: float
     spring_stiffness: float
     damper: float = 0.0
+    roll_centre_height: float | None = None
+    cornering_stiffness: float | None = None
+    load_sensitivity: float | None = None
+    unsprung_cg_height: float | None = None
 
     def __post_init__(self):
         _number(self, "unsprung_mass")
@@ -327,6 +370,7 @@ class Corner:
         _number(self, "tyre_damping")
         _number(self, "spring_stiffness")
         _number(self, "damper")
+        _optional(self, CORNER_HANDLING_FIELDS)
 
 
 @dataclass(frozen=True)

@@ -227,12 +227,16 @@ def car_to_toml(car: Car, comments: bool = True) -> str:
                   "# roll theta > 0 left side up, pitch phi > 0 nose down."]
     lines.append(f"name = {_fmt(car.name)}")
     lines += ["", "[body]", f"mass = {_fmt(car.body.mass)}" + ("  # kg" if comments else "")]
-    for f in ("roll_inertia", "pitch_inertia"):
+    for f in ("roll_inertia", "pitch_inertia", "cg_height", "yaw_inertia"):
         if getattr(car.body, f) is not None:
-            lines.append(f"{f} = {_fmt(getattr(car.body, f))}" + ("  # kg m^2" if comments else ""))
+            from ..params import FIELD_UNITS
+            lines.append(f"{f} = {_fmt(getattr(car.body, f))}"
+                         + (f"  # {FIELD_UNITS[f]}" if comments else ""))
     for c in car.corners:
         lines += ["", "[[corners]]"]
         for f in dataclasses.fields(c):
+            if getattr(c, f.name) is None:          # an optional field not given
+                continue
             unit = {"x": "m, forward of the CG", "y": "m, left of the CG"}.get(f.name)
             if unit is None and f.name != "name":
                 from ..params import FIELD_UNITS

@@ -134,7 +134,8 @@ def car_lti_order(car: Car, band_hz=(0.0, 20.0)) -> CarAccuracy:
 
 
 def car_lti(car: Car, branches: int | None = None, segments: int | None = None,
-            band_hz=(0.0, 20.0), actuators: bool = False, name: str | None = None):
+            band_hz=(0.0, 20.0), actuators: bool = False, name: str | None = None,
+            loads=None):
     """The car as a ``control.StateSpace`` with named signals (module docstring).
 
     Parameters
@@ -149,6 +150,10 @@ def car_lti(car: Car, branches: int | None = None, segments: int | None = None,
         Add inputs ``u_<corner>`` [N], strut forces pushing body and wheel apart.
     name : str, optional
         System name (default: the car's name through :func:`safe_name`).
+    loads : hisride.car.loads.BodyLoads, optional
+        The handling model's body loads: adds their inputs (``a_y`` and
+        ``a_x`` [m/s^2], or ``F_y`` [N]) after the others, and the outputs
+        ``load_transfer_<axle>`` [N] (and ``a_y`` in the force form).
 
     Returns
     -------
@@ -170,11 +175,13 @@ def car_lti(car: Car, branches: int | None = None, segments: int | None = None,
         order = car_lti_order(car, band_hz)
         branches = order.branches if branches is None else branches
         segments = order.segments if segments is None else segments
-    m = mechanical_block(car, name="mech")
+    m = mechanical_block(car, name="mech", loads=loads)
     c = car.corner_names
     inputs = [f"xi_{t}" for t in c] + [f"xidot_{t}" for t in c]
     if actuators:
         inputs += [f"u_{t}" for t in c]
+    if loads is not None:
+        inputs += list(loads.inputs)
     if car.hydraulics is None:
         outputs = list(m.output_labels)
         blocks = [m]

@@ -48,9 +48,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import (CHAMBERS, MAX_ELEMENTS, Branch, Circuit, Cylinder, Fluid, Hydraulics, Pipe,
-                      Valve, Vehicle, _check_name, _instance, _number, _sequence, _shown,
-                      safe_name)
+from ..params import (BODY_HANDLING_FIELDS, CHAMBERS, CORNER_HANDLING_FIELDS, MAX_ELEMENTS, Branch, Circuit, Cylinder, Fluid, Hydraulics, Pipe,
+                      Valve, Vehicle, _check_name, _instance, _number, _optional, _sequence,
+                      _shown, safe_name)
 from .mechanics import geometry
 
 __all__ = ["CarBody", "CarCorner", "AntiRollBar", "BodyPoint", "Edge", "Tap", "Network",
@@ -96,17 +96,25 @@ class CarBody:
     pitch_inertia : float or None
         Pitch moment of inertia I_y about the y axis through the CG [kg m^2];
         needed when the corners are spread longitudinally (a pitch DOF).
+    cg_height : float or None
+        Height h of the body's centre of mass above the ground [m].  Handling
+        only (:mod:`hisride.handling`): the ride model is the seed paper's,
+        whose body turns about its centre of mass.
+    yaw_inertia : float or None
+        Yaw moment of inertia I_z of the whole car about the vertical through
+        the body's CG [kg m^2], for the yaw model; default m a b (m the total
+        mass, a and b the axles' distances from the CG), the usual estimate.
     """
 
     mass: float
     roll_inertia: float | None = None
     pitch_inertia: float | None = None
+    cg_height: float | None = None
+    yaw_inertia: float | None = None
 
     def __post_init__(self):
         _number(self, "mass")
-        for name in ("roll_inertia", "pitch_inertia"):
-            if getattr(self, name) is not None:
-                _number(self, name)
+        _optional(self, ("roll_inertia", "pitch_inertia") + BODY_HANDLING_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -123,6 +131,23 @@ class CarCorner:
         CG (ISO 8855).
     unsprung_mass, tyre_stiffness, tyre_damping, spring_stiffness, damper
         As in :class:`hisride.Corner` [kg, N/m, N s/m, N/m, N s/m].
+    roll_centre_height : float or None
+        Height of the axle's roll centre above the ground [m] (handling;
+        default 0: the roll axis on the ground).  The corners of one axle
+        (one x) must agree.
+    cornering_stiffness : float or None
+        The tyre's cornering stiffness C_0 at its static load F_0 [N/rad]
+        (handling: the yaw model needs it).
+    load_sensitivity : float or None
+        epsilon [1/N] (default 0): the tyre's cornering stiffness at load F_z
+        is C(F_z) = C_0 (F_z / F_0) (1 - epsilon (F_z - F_0)), so the
+        cornering coefficient C / F_z falls by epsilon per newton.  With
+        epsilon = 0 a lateral load transfer leaves the axle's cornering
+        stiffness unchanged; with epsilon > 0 it lowers it by
+        2 C_0 epsilon Delta^2 / F_0.
+    unsprung_cg_height : float or None
+        Height of the unsprung mass's centre above the ground [m] (handling;
+        default 0.3 m, a wheel centre), for the unsprung load transfer.
     """
 
     name: str
@@ -133,6 +158,10 @@ class CarCorner:
     tyre_damping: float = 0.0
     spring_stiffness: float = 0.0
     damper: float = 0.0
+    roll_centre_height: float | None = None
+    cornering_stiffness: float | None = None
+    load_sensitivity: float | None = None
+    unsprung_cg_height: float | None = None
 
     def __post_init__(self):
         _ident("CarCorner.name", self.name)
@@ -140,6 +169,7 @@ class CarCorner:
         for name in ("unsprung_mass", "tyre_stiffness", "tyre_damping", "spring_stiffness",
                      "damper"):
             _number(self, name)
+        _optional(self, CORNER_HANDLING_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -556,7 +586,8 @@ def from_vehicle(v: Vehicle) -> Car:
     check_vehicle(v)
     b = v.body
     corners = tuple(CarCorner(side, 0.0, sign * b.half_spacing, c.unsprung_mass,
-                              c.tyre_stiffness, c.tyre_damping, c.spring_stiffness, c.damper)
+                              c.tyre_stiffness, c.tyre_damping, c.spring_stiffness, c.damper,
+                              **{f: getattr(c, f) for f in CORNER_HANDLING_FIELDS})
                     for side, sign, c in (("left", 1.0, v.left), ("right", -1.0, v.right)))
     hyd = None
     if v.hydraulics is not None:
@@ -564,7 +595,9 @@ def from_vehicle(v: Vehicle) -> Car:
         nets = tuple(_chain_network(c) for c in h.circuits)
         hyd = CarHydraulics(h.fluid, (("left", h.cylinder_left), ("right", h.cylinder_right)),
                             nets)
-    return Car(v.name, CarBody(b.mass, roll_inertia=b.roll_inertia), corners, (), hyd)
+    return Car(v.name, CarBody(b.mass, roll_inertia=b.roll_inertia,
+                               **{f: getattr(b, f) for f in BODY_HANDLING_FIELDS}),
+               corners, (), hyd)
 
 
 def _chain_network(c: Circuit) -> Network:

@@ -59,12 +59,21 @@ def car_names(car) -> Names:
                  [acc[d] for d in car.body_dofs])
 
 
-def mechanical_block(car, name: str = "mech", names: Names | None = None):
-    """The car's mechanics as a ``control.ss`` with named signals (module docstring)."""
+def mechanical_block(car, name: str = "mech", names: Names | None = None, loads=None):
+    """The car's mechanics as a ``control.ss`` with named signals (module docstring).
+
+    ``loads`` (a :class:`hisride.car.loads.BodyLoads`) adds the handling
+    model: its inertia and gravity terms, its inputs (``a_y``, ``a_x`` or
+    ``F_y``) after the others, and the outputs ``load_transfer_<axle>`` [N]
+    (and ``a_y`` [m/s^2] in the force form) after the others.
+    """
     import control
 
     names = car_names(car) if names is None else names
     m, c, k = mech.mass_matrix(car), mech.damping_matrix(car), mech.stiffness_matrix(car)
+    nl = 0 if loads is None else len(loads.inputs)
+    if loads is not None:
+        m, k = m + loads.mass, k + loads.stiffness
     kt, ct = mech.road_stiffness(car), mech.road_damping(car)
     nd, nc = m.shape[0], len(car.corners)
     minv = np.linalg.inv(m)
@@ -75,7 +84,9 @@ def mechanical_block(car, name: str = "mech", names: Names | None = None):
     a = np.block([[np.zeros((nd, nd)), eye], [-minv @ k, -minv @ c]])
     b = np.block([[kick, z, z, z],
                   [minv @ (kt - c @ kick), z, minv @ rows.T, minv @ rows.T]])
-    n_u = 4 * nc
+    if loads is not None:
+        b = np.hstack([b, np.vstack([np.zeros((nd, nl)), minv @ loads.forcing])])
+    n_u = 4 * nc + nl
     zx, zu = np.zeros((0, 2 * nd)), np.zeros((0, n_u))
 
     def u_of(xi=None, xidot=None):
@@ -105,7 +116,18 @@ def mechanical_block(car, name: str = "mech", names: Names | None = None):
     out(cx, u_of(np.diag(ktd - ctd * np.diag(kick[:nc])), np.diag(ctd)))
     out(np.hstack([rows, np.zeros((nc, nd))]), np.zeros((nc, n_u)))             # deflections
     out(np.hstack([np.zeros((nc, nd)), np.zeros((nc, nc)), g]), np.zeros((nc, n_u)))
+    inputs, outputs = names.inputs(), names.outputs()
+    if loads is not None:
+        tyre_x, tyre_u = blocks_x[-3], blocks_u[-3]
+        out(loads.transfer @ tyre_x, loads.transfer @ tyre_u)
+        inputs += list(loads.inputs)
+        outputs += [f"load_transfer_{x}" for x in loads.axle_names]
+        if loads.ay_row is not None:                   # a_y = F_y / m + r . Yddot
+            du = loads.ay_row @ b[nd:]
+            du[-1] += 1.0 / loads.total_mass
+            out(loads.ay_row @ a[nd:], du)
+            outputs.append("a_y")
     cmat, dmat = np.vstack(blocks_x), np.vstack(blocks_u)
     states = list(names.dofs) + [f"{d}_rate" for d in names.dofs]
-    return control.ss(a, b, cmat, dmat, inputs=names.inputs(), outputs=names.outputs(),
+    return control.ss(a, b, cmat, dmat, inputs=inputs, outputs=outputs,
                       states=states, name=name)
