@@ -54,17 +54,17 @@ diameter            m           1e-5     10       0.025
 gas_volume          m^3         1e-9     10       8e-4
 pressure            Pa          1e2      1e10     1.5e6
 polytropic_index    -           1        2        1.4
-cg_height           m           1e-3     10       0.55 (handling, optional)
-yaw_inertia         kg m^2      1e-6     1e8      2400 (handling, optional)
-roll_centre_height  m           -10      10       0.05 (handling, optional)
-cornering_stiffness N/rad       1        1e8      6e4 (handling, optional)
-load_sensitivity    1/N         0        1e-2     5e-5 (handling, optional)
-unsprung_cg_height  m           0        10       0.3 (handling, optional)
+cg_height           m           1e-3     100      0.55
+yaw_inertia         kg m^2      1e-6     1e8      2300
+roll_centre_height  m           -10      10       0.05
+cornering_stiffness N/rad       1        1e8      6e4
+load_sensitivity    1/N         0        1e-2     5e-5
+unsprung_cg_height  m           0        100      0.3
 ==================  ==========  =======  =======  =============
 
-The handling fields are optional (``None``: not given); only the handling
-analyses (:mod:`hisride.handling`) read them, so they never change a ride
-number.
+The last six (handling) are optional (``None``: not given; canonical values
+from the full-car presets); only the handling analyses
+(:mod:`hisride.handling`) read them, so they never change a ride number.
 
 Relations checked as well: rod < bore; the two ports of a circuit differ and
 no chamber belongs to two circuits (so there are at most two circuits);
@@ -124,9 +124,9 @@ FIELD_BOUNDS = {
     "volume_lower": (1e-9, 10.0), "volume_upper": (1e-9, 10.0),
     "resistance": (1.0, 1e15), "length": (1e-4, 1e3), "diameter": (1e-5, 10.0),
     "gas_volume": (1e-9, 10.0), "pressure": (1e2, 1e10), "polytropic_index": (1.0, 2.0),
-    "cg_height": (1e-3, 10.0), "yaw_inertia": (1e-6, 1e8), "roll_centre_height": (-10.0, 10.0),
+    "cg_height": (1e-3, 100.0), "yaw_inertia": (1e-6, 1e8), "roll_centre_height": (-10.0, 10.0),
     "cornering_stiffness": (1.0, 1e8), "load_sensitivity": (0.0, 1e-2),
-    "unsprung_cg_height": (0.0, 10.0),
+    "unsprung_cg_height": (0.0, 100.0),
 }
 
 #: The optional handling fields of a body and of a corner (``None``: not given).

@@ -87,7 +87,7 @@ def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
     def walk(prefix, obj):
         for f in dataclasses.fields(obj):
             val = getattr(obj, f.name)
-            if isinstance(val, Port):
+            if isinstance(val, Port) or val is None:      # None: an optional field not given
                 continue
             if dataclasses.is_dataclass(val):
                 walk(f"{prefix}{f.name}.", val)

@@ -16,6 +16,7 @@ import dataclasses
 import numpy as np
 
 import hisride
+from hisride.params import BODY_HANDLING_FIELDS, CORNER_HANDLING_FIELDS
 
 LOW, HIGH = 0.3, 3.0
 ASYM = 1.25
@@ -24,6 +25,9 @@ _SIDE_NAMES = {"left", "right", "cylinder_left", "cylinder_right"}
 
 def _log_uniform(rng, lo, hi) -> float:
     return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+
+
+_HANDLING = BODY_HANDLING_FIELDS + CORNER_HANDLING_FIELDS
 
 
 def _scaled(obj, rng, factors: dict, key: tuple):
@@ -39,6 +43,8 @@ def _scaled(obj, rng, factors: dict, key: tuple):
     for f in dataclasses.fields(obj):
         val = getattr(obj, f.name)
         sub = key + (("side",) if f.name in _SIDE_NAMES else (f.name,))
+        if f.name in _HANDLING:
+            continue            # ride populations stay as they were; handling draws its own
         if isinstance(val, float):
             if f.name == "polytropic_index":
                 changes[f.name] = float(rng.uniform(1.0, 1.4))
@@ -85,6 +91,8 @@ def plausible_full_car(rng: np.random.Generator, base=None, name: str = "plausib
         changes = {}
         for f in dataclasses.fields(obj):
             val = getattr(obj, f.name)
+            if f.name in _HANDLING:
+                continue
             if f.name == "polytropic_index":
                 changes[f.name] = float(rng.uniform(1.0, 1.4))
             elif isinstance(val, float):

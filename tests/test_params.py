@@ -204,8 +204,9 @@ def test_bounds_cover_every_numeric_field_and_the_docstring_table_matches():
     assert set(FIELD_BOUNDS) == set(FIELD_UNITS)
     from hisride.car.io import preset
     full = preset("full_car_roll_his")
+    full_floats = list(_floats(full.body)) + [x for c in full.corners for x in _floats(c)]
     assert {name for name, _ in _floats(hisride.typical())} | \
-        {name for name, _ in _floats(full.body) if name in FIELD_BOUNDS} == set(FIELD_BOUNDS)
+        {name for name, _ in full_floats if name in FIELD_BOUNDS} == set(FIELD_BOUNDS)
     table = {}
     for line in hisride.params.__doc__.splitlines():
         cells = line.split()
@@ -216,7 +217,7 @@ def test_bounds_cover_every_numeric_field_and_the_docstring_table_matches():
     for name, (unit, lo, hi) in table.items():
         assert " ".join(unit) == FIELD_UNITS[name] and (lo, hi) == FIELD_BOUNDS[name], name
         assert all(lo <= v <= hi for n, v in _floats(hisride.typical()) if n == name), name
-        assert all(lo <= v <= hi for n, v in _floats(full.body) if n == name), name
+        assert all(lo <= v <= hi for n, v in full_floats if n == name), name
 
 
 @pytest.mark.parametrize("factor", [0.01, 0.1, 10.0, 100.0])
@@ -266,6 +267,8 @@ def test_random_cars_scaled_0_01_to_100_field_by_field_are_valid():
 
 def _outside(name):
     lo, hi = FIELD_BOUNDS[name]
+    if lo < 0:                                   # a signed field (roll_centre_height)
+        return [hi * 2, 1e300, lo * 2, -1e300]
     return [hi * 2, 1e300] + ([-1.0] if lo == 0 else [lo / 2, 1e-300, 0.0, -1.0])
 
 
@@ -370,7 +373,8 @@ def test_wrong_types_are_parameter_errors(car, build, field):
 def test_numpy_scalars_are_numbers():
     body = Body(np.float64(600), np.int64(250), np.float32(0.75), 1.5)
     assert body == Body(600.0, 250.0, 0.75, 1.5)
-    assert all(type(getattr(body, f.name)) is float for f in dataclasses.fields(body))
+    assert all(type(getattr(body, f.name)) is float for f in dataclasses.fields(body)
+               if getattr(body, f.name) is not None)
 
 
 def test_circuit_names_are_unique(car):
