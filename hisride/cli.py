@@ -522,17 +522,20 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _fleet_cars(v) -> dict:
+    """{"car": v, <equivalent name>: its car, ...}: a conventional corner-form
+    car has no equivalents, so its mode search is skipped."""
+    if isinstance(v, Vehicle):
+        return {"car": v, **{n: e.vehicle for n, e in _fleet(v).equivalents.items()}}
+    cars = {"car": v}
+    if v.is_his:
+        cars.update({n: e.car for n, e in _fleet(v).equivalents.items()})
+    return cars
+
+
 def _cmd_stiffness(args) -> int:
     from .car.stiffness import STIFFNESS_UNITS, stiffness
-    v = _any_vehicle(args)
-    if isinstance(v, Vehicle):
-        fl = _fleet(v)
-        cars = {"car": v, **{n: e.vehicle for n, e in fl.equivalents.items()}}
-    else:
-        cars = {"car": v}
-        if v.is_his:   # a conventional car has no equivalents: skip the mode search
-            fl = _fleet(v)
-            cars.update({n: e.car for n, e in fl.equivalents.items()})
+    cars = _fleet_cars(_any_vehicle(args))
     data = {name: stiffness(car) for name, car in cars.items()}
     _check_finite(data, "stiffness")
     if args.json:
@@ -680,6 +683,9 @@ def build_parser() -> argparse.ArgumentParser:
                                           "and its equivalents")
     common(sp)
     sp.set_defaults(func=_cmd_stiffness)
+
+    from .cli_handling import add_handling_commands
+    add_handling_commands(sub, common)
 
     sp = sub.add_parser("vehicle", help="write a preset vehicle file, or check one")
     group = sp.add_mutually_exclusive_group(required=True)

@@ -58,7 +58,7 @@ cg_height           m           1e-3     100      0.55
 yaw_inertia         kg m^2      1e-6     1e8      2300
 roll_centre_height  m           -10      10       0.05
 cornering_stiffness N/rad       1        1e8      6e4
-load_sensitivity    1/N         0        1e-2     5e-5
+load_sensitivity    1/N         0        1e-2     1e-4
 unsprung_cg_height  m           0        100      0.3
 ==================  ==========  =======  =======  =============
 

@@ -26,7 +26,7 @@ def roll_frf(v, freqs_hz) -> np.ndarray:
     f = check_freqs_hz(freqs_hz)
     loads = body_loads(car)
     r = loaded_response(car, loads, 2j * np.pi * f)
-    return np.degrees(r["dofs"][:, len(car.corners) + 1, 0]) * GRAVITY
+    return r["dofs"][:, len(car.corners) + 1, 0] * (180.0 / np.pi * GRAVITY)
 
 
 def roll_lti(v, sys=None):
