@@ -242,12 +242,14 @@ def reading(rms: dict, speeds, derived_q: dict, subject: str = "HIS car",
     return lines
 
 
-def report_files(speeds) -> tuple:
+def report_files(speeds, vehicle=None) -> tuple:
     """The names of the files :func:`build_report` writes for ``speeds`` (besides
-    :data:`MARKER`)."""
+    :data:`MARKER`); with ``vehicle``, its handling figures too."""
+    from .report_handling import handling_files
     return tuple(sorted({"index.md", "index.html", "results.json", "rms.csv",
                          "figure2_frf.png", "bode_exact_vs_lti.png", "pole_map.png",
-                         "rms_bars.png"} | {f"psd_{s:g}ms.png" for s in speeds}))
+                         "rms_bars.png"} | {f"psd_{s:g}ms.png" for s in speeds}
+                        | set(handling_files(vehicle) if vehicle is not None else ())))
 
 
 
@@ -296,11 +298,11 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     if not speeds or len(set(speeds)) != len(speeds):
         raise ParameterError("speeds", speeds, "must be one or more distinct speeds [m/s]")
     band = check_band(band_hz, finite="for the report")
-    planned = report_files(speeds)
+    planned = report_files(speeds, v)
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(7, quiet)
+        progress = _Progress(8, quiet)
         fl = fleet(v)
         missing = missing_equivalents(fl)
         vehicles = fl.vehicles
@@ -341,6 +343,9 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         figures.append((save(fig, tmp / "rms_bars.png"),
                         "RMS of the four indices relative to the HIS car"))
         progress("Figures 3 and 4 (response PSDs) and the RMS bar chart")
+        from .report_handling import handling_section
+        handling = handling_section(fl.vehicles, tmp, road, progress=progress)
+        figures += handling.figures
 
         filters = _filter_summary(road, v.body.track_width)
         lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car",
@@ -376,6 +381,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
             "road_filters": filters,
             "reading": lines,
             "warnings": warn,
+            "handling": handling.results,
             "figures": [p.name for p, _ in figures],
         }
         bad = non_finite(results)
@@ -385,7 +391,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
         doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
-                        filters, missing)
+                        filters, missing, handling)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {v.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json, rms.csv")
@@ -444,7 +450,7 @@ def _write_tables(tmp: Path, quad, h2, speeds) -> None:
 
 
 def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
-              fs, missing) -> _Doc:
+              fs, missing, handling=None) -> _Doc:
     doc = _Doc()
     present = [n for n in fl.vehicles if n != "his"]
     if present:
@@ -509,6 +515,8 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
     doc.table(["vehicle", "states", "max magnitude error", "max phase error [deg]", "within bounds"],
               [(_NAMES.get(n, n), a.n_states, f"{100 * a.max_mag:.3f} %", f"{a.max_phase_deg:.3f}",
                 "yes" if a.within() else "NO") for n, a in acc.items()])
+    if handling is not None:
+        handling.write(doc)
     doc.h(2, "Figures")
     for path, caption in figures:
         doc.img(path, caption)

@@ -10,11 +10,13 @@ that is not a previous hisride report: :mod:`hisride.publish`):
   ``dynamic_stiffness.png``, ``mode_shapes.png``, ``pole_map.png`` (the exact
   roots of every car), ``bode_exact_vs_lti.png`` (the self-sized LTI model
   against the exact one);
-* ``results.json`` (modes, equivalents, stiffness, the vehicle file's text);
+* the handling figures (:mod:`hisride.report_handling`): ``roll_frf.png``,
+  ``roll_step.png``, and with two axles and tyres ``step_steer.png``,
+  ``understeer_split.png``, ``tradeoff.png``;
+* ``results.json`` (modes, equivalents, stiffness, ride, handling, the
+  vehicle file's text);
 * ``.hisride-report``: the marker.
 
-Ride under the four-wheel road (wheelbase filtering) is wave 2 · 4/6
-(issue 11); until it lands the report says so instead of showing RMS values.
 """
 
 from __future__ import annotations
@@ -47,12 +49,16 @@ RIDE_PENDING = ("Ride here is by adaptive quadrature of the exact model on the f
                 "the H2 route (slow on full cars for now, so not in this report).")
 
 
-def car_report_files(speeds=(10.0, 30.0)) -> tuple:
-    """The names of the files :func:`build_car_report` writes (besides the marker)."""
+def car_report_files(speeds=(10.0, 30.0), car=None) -> tuple:
+    """The names of the files :func:`build_car_report` writes (besides the
+    marker); with ``car``, its handling figures too
+    (:func:`hisride.report_handling.handling_files`)."""
+    from .report_handling import handling_files
     return tuple(sorted({"index.md", "index.html", "results.json", "frf_corners.png",
                          "stiffness.png", "dynamic_stiffness.png", "mode_shapes.png",
                          "pole_map.png", "bode_exact_vs_lti.png", "wheelbase_filtering.png"}
-                        | {f"psd_{v:g}ms.png" for v in speeds}))
+                        | {f"psd_{v:g}ms.png" for v in speeds}
+                        | set(handling_files(car) if car is not None else ())))
 
 
 #: Speeds of the wheelbase-filtering figure [m/s].
@@ -90,11 +96,11 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     band = check_band(band_hz, finite="for the report")
     speeds = check_speeds(speeds)
     road = check_road(Road() if road is None else road)
-    planned = car_report_files(speeds)
+    planned = car_report_files(speeds, car)
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(6, quiet)
+        progress = _Progress(9, quiet)
         fl = car_fleet(car)
         cars = fl.cars
         subject = next(iter(cars))
@@ -163,6 +169,9 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             figures.append((save(fig, tmp / f"psd_{v:g}ms.png"),
                             f"Response PSDs at {v:g} m/s (exact model, four-wheel road)"))
         progress("wheelbase filtering and response PSDs")
+        from .report_handling import handling_section
+        handling = handling_section(cars, tmp, road, progress=progress)
+        figures += handling.figures
         results = {
             "hisride_version": __version__,
             "vehicle": car.name,
@@ -184,13 +193,14 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             "lti": {"n_states": sys_.nstates, "branches": order.branches,
                     "segments": order.segments, "max_rel_err_mag": order.max_mag,
                     "max_err_phase_deg": order.max_phase_deg},
+            "handling": handling.results,
         }
         bad = non_finite(results)
         if bad is not None:
             raise ModelError(f"non-finite result in {bad} (results.json); nothing was written")
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
-        doc = _document(car, fl, all_modes, tables, figures, rms)
+        doc = _document(car, fl, all_modes, tables, figures, rms, handling)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {car.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json")
@@ -203,7 +213,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     return Report(shown, files, results, time.perf_counter() - t0)
 
 
-def _document(car, fl, all_modes, tables, figures, rms) -> _Doc:
+def _document(car, fl, all_modes, tables, figures, rms, handling) -> _Doc:
     d = _Doc()
     d.h(1, f"hisride report: {car.name}")
     d.p(f"{len(car.corners)} corners ({', '.join(car.corner_names)}); DOFs "
@@ -234,6 +244,7 @@ def _document(car, fl, all_modes, tables, figures, rms) -> _Doc:
     d.table(["car", "V [m/s]"] + keys,
             [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in rms.items()
              for sp, vals in per.items()])
+    handling.write(d)
     d.h(2, "Figures")
     for path, caption in figures:
         d.img(path, caption)

@@ -50,7 +50,8 @@ from ..errors import ModelError, ParameterError
 from .static import as_car
 
 __all__ = ["YawGeometry", "yaw_geometry", "static_loads", "axle_cornering_stiffness",
-           "understeer_gradient", "yaw_block", "yaw_roll_lti", "SteerResponse", "step_steer"]
+           "understeer_gradient", "yaw_block", "yaw_roll_lti", "SteerResponse", "step_steer",
+           "SplitStudy", "split_study"]
 
 
 @dataclass(frozen=True)
@@ -261,3 +262,73 @@ def step_steer(v, speed: float = 25.0, ay_g: float = 0.4, duration_s: float = 4.
                          float(np.degrees(dc[it] * delta)), float(np.degrees(dc[ib] * delta)),
                          abs(g1), abs(g1) / abs(dc[ir]),
                          float(-np.degrees(np.angle(g1 / dc[ir]))))
+
+
+@dataclass(frozen=True)
+class SplitStudy:
+    """The understeer gradient against the front share of the roll stiffness:
+    one anti-roll bar per axle, their total rate fixed, shared front/rear.
+
+    Attributes
+    ----------
+    car : str                    the car's name
+    total_bar_rate : float       [N/m] front + rear bar rate
+    bar_shares : ndarray         front bar rate / total [-]
+    load_transfer_shares : ndarray   the front share of the lateral load transfer [-]
+    understeer_deg_per_g : ndarray   K at ``ay_g`` [deg/g]
+    ay_g : float
+    """
+
+    car: str
+    total_bar_rate: float
+    bar_shares: np.ndarray
+    load_transfer_shares: np.ndarray
+    understeer_deg_per_g: np.ndarray
+    ay_g: float
+
+    def as_dict(self) -> dict:
+        return {"car": self.car, "total_bar_rate": self.total_bar_rate, "ay_g": self.ay_g,
+                "bar_shares": self.bar_shares.tolist(),
+                "front_load_transfer_share": self.load_transfer_shares.tolist(),
+                "understeer_deg_per_g": self.understeer_deg_per_g.tolist()}
+
+
+def split_study(v, total_bar_rate: float | None = None, bar_shares=np.linspace(0.0, 1.0, 9),
+                ay_g: float = 0.4, keep_bars: bool = False) -> SplitStudy:
+    """:class:`SplitStudy` of ``v``: its anti-roll bars replaced (or, with
+    ``keep_bars``, joined; an HIS car's circuits are always kept) by one bar
+    per axle, front rate s R and rear (1 - s) R for each share s.
+
+    ``total_bar_rate`` R [N/m] defaults to the total of the car's axle bars
+    (a car without bars must give it).
+    """
+    from dataclasses import replace
+
+    from ..car.params import AntiRollBar
+    from .static import handling_table
+    car = as_car(v)
+    front, rear = axles(car)
+    if len(front.corners) != 2 or len(rear.corners) != 2:
+        raise ParameterError("Car.corners", car.corner_names,
+                             "must be two per axle for a roll-stiffness split")
+    if total_bar_rate is None:
+        total_bar_rate = sum(b.stiffness for b in car.anti_roll_bars)
+    if isinstance(total_bar_rate, bool) or not isinstance(total_bar_rate, (int, float)) or \
+            not 0 < total_bar_rate <= 1e9:
+        raise ParameterError("total_bar_rate", total_bar_rate,
+                             "must be a number in (0, 1e9] N/m (the car has no bars to share)")
+    shares = np.asarray(bar_shares, dtype=float)
+    if shares.ndim != 1 or not shares.size or np.any((shares < 0) | (shares > 1)):
+        raise ParameterError("bar_shares", bar_shares, "must be shares in [0, 1]")
+    names = car.corner_names
+    pair = [tuple(names[i] for i in a.corners) for a in (front, rear)]
+    base = car.anti_roll_bars if keep_bars else ()
+    lltd, k = [], []
+    for s in shares:
+        bars = base + tuple(AntiRollBar(p, float(r)) for p, r in
+                            zip(pair, (s * total_bar_rate, (1 - s) * total_bar_rate)) if r > 0)
+        c = replace(car, anti_roll_bars=bars)
+        lltd.append(handling_table(c).front_load_transfer_share)
+        k.append(understeer_gradient(c, ay_g))
+    return SplitStudy(car.name, float(total_bar_rate), shares, np.array(lltd), np.array(k),
+                      float(ay_g))
