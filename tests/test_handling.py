@@ -277,3 +277,18 @@ def test_properties_of_the_static_handling_solve(seed, h, rc):
     import control
     assert float(np.asarray(control.dcgain(sys["theta", "a_y"]))) == \
         pytest.approx(theta, rel=1e-3, abs=1e-9)
+
+
+def test_readme_handling_numbers_are_the_librarys():
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    his, conv = handling_table(preset("full_car_roll_his")), \
+        handling_table(preset("full_car_conventional"))
+    soft = handling_table(hisride.car_fleet(preset("full_car_roll_his")).equivalents["equivalent_bounce"].car)
+    text = " ".join(readme.split())
+    assert f"rolls {his.roll_gradient_deg_per_g:.2f} deg/g" in text
+    assert f"(front share {his.front_load_transfer_share:.3f})" in text
+    assert f"{conv.roll_gradient_deg_per_g:.2f}" == f"{his.roll_gradient_deg_per_g:.2f}"
+    assert f"({conv.warp_stiffness:,.0f} vs {his.warp_stiffness:,.0f} N/m)" in text
+    assert f"{conv.warp_stiffness / his.warp_stiffness:.1f} times" in text
+    assert f"soft car rolls {soft.roll_gradient_deg_per_g:.1f} deg/g" in text

@@ -316,80 +316,94 @@ class Tradeoff:
     def dominates(self, y: str = "bounce_acc_wk") -> dict:
         """How the HIS front compares with the conventional one on (roll gradient, ``y``).
 
-        The shared range is the roll gradients both families' designs span,
-        [max of the families' smallest, min of their largest]; a staircase F
-        is defined on all of it (a front's last point holds to the right).
-        Within it:
-
-        * ``conventional_beaten_by_his``: the conventional front's designs
-          that some HIS design dominates (roll gradient and ``y`` no worse,
-          one better), and ``fraction_conventional_beaten`` their share of
-          the conventional front in the range; ``his_beaten_by_conventional``
-          and ``fraction_his_beaten`` the other way round;
-        * ``his_better_deg_per_g`` / ``conventional_better_deg_per_g``: the
-          roll-gradient intervals [deg/g] where one staircase F (module
-          docstring) lies below the other, and ``fraction_range_his_better``
-          the share of the range's length where the HIS one does;
-        * ``his_dominates``: True when the HIS staircase is nowhere above the
-          conventional one in the range and somewhere below
-          (``conventional_dominates`` likewise).
-
-        Values are compared as in :meth:`pareto` (to :data:`PARETO_DIGITS`
-        digits).  Every range-dependent entry is None (lists empty) when a
-        family has no evaluated design or the families share no roll gradient.
+        Each family's front is read as its staircase F(r), the lowest ``y``
+        of its designs with roll gradient at most r (infinite below its
+        smallest roll gradient: no design of the family rolls so little).
+        The range is the roll gradients either family's designs span, the
+        shared range those both span.
 
         Returns
         -------
         dict
-            JSON-ready.
+            JSON-ready:
+
+            * ``range_deg_per_g``, ``shared_range_deg_per_g``: [low, high]
+              [deg/g] (the shared one None when the families do not overlap);
+            * ``his_better_deg_per_g``, ``conventional_better_deg_per_g``:
+              the intervals [deg/g] of the range where that family's F is
+              lower (a family that reaches roll gradients the other cannot
+              is better there); ``fraction_range_his_better`` the HIS share
+              of the range's length;
+            * ``conventional_beaten_by_his``: the conventional front's designs
+              that some HIS design dominates (roll gradient and ``y`` no
+              worse, one better), with ``fraction_conventional_beaten`` their
+              share of the conventional front and
+              ``fraction_conventional_beaten_shared`` their share of its
+              designs in the shared range (None when it holds none);
+              ``his_beaten_by_conventional`` and its fractions the other way
+              round;
+            * ``his_dominates``: True when the HIS F is nowhere above the
+              conventional one and somewhere below (then every conventional
+              front design is matched or beaten); ``conventional_dominates``
+              likewise.
+
+            Values are compared as in :meth:`pareto` (to
+            :data:`PARETO_DIGITS` digits).  With a family without evaluated
+            designs every comparison is None (lists empty).
         """
         y = _check_axis(y)
         fronts = {f: self.pareto(f, y) for f in FAMILIES}
-        xy = {f: (_rounded([d.roll_gradient_deg_per_g for d in ds]),
-                  _rounded([d.value(y) for d in ds])) for f, ds in fronts.items()}
         out = {"y": y, "his_front": len(fronts["his"]),
                "conventional_front": len(fronts["conventional"]),
-               "shared_range_deg_per_g": None,
-               "his_front_in_range": 0, "conventional_front_in_range": 0,
-               "conventional_beaten_by_his": [], "fraction_conventional_beaten": None,
-               "his_beaten_by_conventional": [], "fraction_his_beaten": None,
+               "range_deg_per_g": None, "shared_range_deg_per_g": None,
                "his_better_deg_per_g": [], "conventional_better_deg_per_g": [],
                "fraction_range_his_better": None,
+               "conventional_beaten_by_his": [], "fraction_conventional_beaten": None,
+               "fraction_conventional_beaten_shared": None,
+               "his_beaten_by_conventional": [], "fraction_his_beaten": None,
+               "fraction_his_beaten_shared": None,
                "his_dominates": None, "conventional_dominates": None}
         if not (fronts["his"] and fronts["conventional"]):
             return out
+        xy = {f: (_rounded([d.roll_gradient_deg_per_g for d in ds]),
+                  _rounded([d.value(y) for d in ds])) for f, ds in fronts.items()}
         (hx, hy), (cx, cy) = xy["his"], xy["conventional"]
         span = {f: _rounded([d.roll_gradient_deg_per_g for d in self.family(f) if d.ok])
                 for f in FAMILIES}
-        lo = max(span["his"].min(), span["conventional"].min())
-        hi = min(span["his"].max(), span["conventional"].max())
-        if lo > hi:
-            return out
-        out["shared_range_deg_per_g"] = [float(lo), float(hi)]
+        lows = [span[f].min() for f in FAMILIES]
+        highs = [span[f].max() for f in FAMILIES]
+        lo, hi = min(lows), max(highs)
+        out["range_deg_per_g"] = [float(lo), float(hi)]
+        s_lo, s_hi = max(lows), min(highs)
+        shared = s_lo <= s_hi
+        if shared:
+            out["shared_range_deg_per_g"] = [float(s_lo), float(s_hi)]
 
-        def listed(ds, x, yy, beaten):
-            inside = (x >= lo) & (x <= hi)
-            hits = [{"label": d.label, "roll_gradient_deg_per_g": d.roll_gradient_deg_per_g,
-                     y: d.value(y)} for d, i, b in zip(ds, inside, beaten) if i and b]
-            n = int(inside.sum())
-            return n, hits, (len(hits) / n if n else None)
+        def beaten(ds, x, yy, bx, by):
+            hit = _beaten(x, yy, bx, by)
+            listed = [{"label": d.label, "roll_gradient_deg_per_g": d.roll_gradient_deg_per_g,
+                       y: d.value(y)} for d, b in zip(ds, hit) if b]
+            inside = (x >= s_lo) & (x <= s_hi) if shared else np.zeros(x.size, dtype=bool)
+            n_in = int(inside.sum())
+            return listed, float(hit.mean()), \
+                (float(hit[inside].sum() / n_in) if n_in else None)
 
-        out["conventional_front_in_range"], out["conventional_beaten_by_his"], \
-            out["fraction_conventional_beaten"] = listed(fronts["conventional"], cx, cy,
-                                                         _beaten(cx, cy, hx, hy))
-        out["his_front_in_range"], out["his_beaten_by_conventional"], \
-            out["fraction_his_beaten"] = listed(fronts["his"], hx, hy, _beaten(hx, hy, cx, cy))
-        r = np.unique(np.concatenate([[lo], hx[(hx > lo) & (hx < hi)],
-                                      cx[(cx > lo) & (cx < hi)]]))
+        (out["conventional_beaten_by_his"], out["fraction_conventional_beaten"],
+         out["fraction_conventional_beaten_shared"]) = beaten(fronts["conventional"], cx, cy,
+                                                              hx, hy)
+        (out["his_beaten_by_conventional"], out["fraction_his_beaten"],
+         out["fraction_his_beaten_shared"]) = beaten(fronts["his"], hx, hy, cx, cy)
+        r = np.unique(np.concatenate([[lo], hx, cx]))    # every step of either staircase
         fh, fc = _staircase(hx, hy, r), _staircase(cx, cy, r)
-        his_better = fh < fc * (1 - _RTOL_BETTER)
-        conv_better = fc < fh * (1 - _RTOL_BETTER)
+        with np.errstate(invalid="ignore"):              # inf * (1 - tol)
+            his_better = fh < fc * (1 - _RTOL_BETTER)
+            conv_better = fc < fh * (1 - _RTOL_BETTER)
         out["his_better_deg_per_g"] = _intervals(r, his_better, hi)
         out["conventional_better_deg_per_g"] = _intervals(r, conv_better, hi)
         if hi > lo:
             widths = np.diff(np.append(r, hi))
             out["fraction_range_his_better"] = float(widths[his_better].sum() / (hi - lo))
-        else:                                       # one shared roll gradient
+        else:                                        # every design at one roll gradient
             out["fraction_range_his_better"] = float(his_better[0])
         out["his_dominates"] = bool(his_better.any() and not conv_better.any())
         out["conventional_dominates"] = bool(conv_better.any() and not his_better.any())
@@ -428,6 +442,7 @@ class Tradeoff:
         fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.4), constrained_layout=True,
                                  squeeze=False)
         axes = axes[0]
+        x_end = max((d.roll_gradient_deg_per_g for d in self.designs if d.ok), default=0.0)
         for ax, y in zip(axes, RIDE_AXES):
             for f in FAMILIES:
                 st = _STYLE[f]
@@ -438,9 +453,12 @@ class Tradeoff:
                                label=f"{st['label']} designs")
                 front = self.pareto(f, y)
                 if front:
-                    ax.plot([d.roll_gradient_deg_per_g for d in front],
-                            [d.value(y) for d in front], color=st["color"], lw=1.6,
-                            drawstyle="steps-post", label=f"{st['label']} Pareto front")
+                    fx = [d.roll_gradient_deg_per_g for d in front]
+                    fy = [d.value(y) for d in front]
+                    if x_end > fx[-1]:                  # the staircase holds to the right
+                        fx, fy = fx + [x_end], fy + [fy[-1]]
+                    ax.plot(fx, fy, color=st["color"], lw=1.6, drawstyle="steps-post",
+                            label=f"{st['label']} Pareto front")
                 b = self.base(f)
                 if b is not None:
                     ax.scatter([b.roll_gradient_deg_per_g], [b.value(y)], s=160, marker="*",
