@@ -430,8 +430,10 @@ def test_step_and_ramp_settle_to_static_roll(kind, which, conventional_damped, h
     # the static angle itself, checked against the closed form where I have one
     if which == "conventional":
         assert res.steady_deg == pytest.approx(0.5 * series_roll(car)[0] * DEG * G, rel=1e-9)
-    # Tolerance 0.5 % (the brief): the slowest body mode, roll at ~2 Hz with
-    # zeta ~ 0.3, decays like exp(-zeta w t) ~ 3e-7 by t = 4 s.
+    # Tolerance 0.5 % (the brief): the slowest mode a_y excites, body roll on
+    # the compliant tyres (LTI eigenvalue -2.73 +- 10.9j: 1.8 Hz, zeta 0.24,
+    # for the conventional car with 2500 N s/m), decays like exp(-2.73 t),
+    # ~2e-5 by t = 4 s (measured 1.7e-5).
     assert res.theta_deg[-1] == pytest.approx(res.steady_deg, rel=5e-3)
     assert res.steady_deg > 0                               # leans out of a left turn
     # causality: a_y is a force on the body, the angle starts at zero

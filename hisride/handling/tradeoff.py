@@ -332,8 +332,10 @@ class Tradeoff:
             * ``his_better_deg_per_g``, ``conventional_better_deg_per_g``:
               the intervals [deg/g] of the range where that family's F is
               lower (a family that reaches roll gradients the other cannot
-              is better there); ``fraction_range_his_better`` the HIS share
-              of the range's length;
+              is better there; both staircases are constant beyond the
+              range, so a last interval [r, r] means: from r on);
+              ``fraction_range_his_better`` the HIS share of the range's
+              length;
             * ``conventional_beaten_by_his``: the conventional front's designs
               that some HIS design dominates (roll gradient and ``y`` no
               worse, one better), with ``fraction_conventional_beaten`` their
