@@ -475,6 +475,10 @@ class Tradeoff:
         n_bad = len(self.failed())
         axes[0].legend(fontsize=7, title=f"{n_bad} design(s) failed" if n_bad else None,
                        title_fontsize=7)
+        handles, labels = axes[1].get_legend_handles_labels()
+        shade = [(h, t) for h, t in zip(handles, labels) if t == "HIS front lower"]
+        if shade:                               # the right panel's own shading
+            axes[1].legend(*zip(*shade), fontsize=7)
         fig.suptitle(f"{self.car_name or 'car'}: ride against roll at {self.speed:g} m/s "
                      f"(road c = {self.road.c:.3g}, w = {self.road.w:g})", fontsize=10)
         return fig, axes
