@@ -521,11 +521,6 @@ def test_step_steer_yaw_rate_frf_at_1hz_is_the_bicycle_model(yaw_case):
     assert res.yaw_phase_lag_1hz_deg == pytest.approx(-np.angle(g1, deg=True), rel=1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "CarBody.yaw_inertia is documented as about the vertical through the body's CG, but "
-    "yaw_block writes I_z rdot = a F_f - b F_r about O (the whole car's mass centre) with I_z "
-    "unshifted; about O it should be I_z - m x_G^2 (parallel axes).  Here x_G = 0.0557 m, "
-    "m x_G^2 = 4.3 kg m^2 of 2100: |r/delta| at 1 Hz 5.7558 vs 5.7573 (-2.6e-4)."))
 def test_yaw_inertia_is_shifted_to_the_mass_centre():
     car = yaw_car(mu=(70.0, 30.0))              # x_G = (140 * 1.2 - 60 * 1.5) / 1400 = 0.0557 m
     res = step_steer(car, 25.0, 0.4)

@@ -22,6 +22,10 @@ braking need (ISO 8855 axes; a_y > 0 is a left turn, a_x > 0 accelerating)::
 * a_x gives the pitch moment -m_s h a_x (nose up under acceleration) and the
   unsprung masses' couple sum m_u h_u a_x / L between the axles.
 
+Neglected: the sideways shift of the roll centres when the wheels roll on
+their tyres (the CG's shift is taken as h_r theta; the wheel pairs' roll
+theta_w adds about m_s g h_rc theta_w, 0.2 % of the presets' roll angle).
+
 The generalised equations are then
 
     [D(s) + s^2 dM + dK] Y = Q u,       u = (a_y, a_x) [m/s^2],

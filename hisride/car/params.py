@@ -102,8 +102,10 @@ class CarBody:
         whose body turns about its centre of mass.
     yaw_inertia : float or None
         Yaw moment of inertia I_z of the whole car about the vertical through
-        the body's CG [kg m^2], for the yaw model; default m a b (m the total
-        mass, a and b the axles' distances from the CG), the usual estimate.
+        the body's CG [kg m^2], for the yaw model (which moves it to the whole
+        car's CG by the parallel-axis rule); default m a b about the whole
+        car's CG (m the total mass, a and b the axles' distances from it),
+        the usual estimate.
     """
 
     mass: float

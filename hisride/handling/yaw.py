@@ -57,7 +57,7 @@ __all__ = ["YawGeometry", "yaw_geometry", "static_loads", "axle_cornering_stiffn
 @dataclass(frozen=True)
 class YawGeometry:
     """Plan geometry of the yaw model: total mass m [kg], yaw inertia I_z
-    [kg m^2], a, b, L [m] (module docstring)."""
+    about O [kg m^2], a, b, L [m] (module docstring)."""
 
     mass: float
     yaw_inertia: float
@@ -81,7 +81,9 @@ def yaw_geometry(v) -> YawGeometry:
     m = car.body.mass + mu.sum()
     xg = float(mu @ x / m)
     a, b = ax[0].x - xg, xg - ax[1].x
-    iz = car.body.yaw_inertia if car.body.yaw_inertia is not None else m * a * b
+    # the yaw equation is written about O: the given inertia (about the body's
+    # CG) moves there by the parallel-axis rule; the default is the estimate m a b
+    iz = car.body.yaw_inertia - m * xg ** 2 if car.body.yaw_inertia is not None else m * a * b
     return YawGeometry(float(m), float(iz), float(a), float(b))
 
 
