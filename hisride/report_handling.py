@@ -133,7 +133,8 @@ def handling_section(cars: dict, tmp: Path, road=None, tradeoff_speed: float = 2
         his = {n: c for n, c in cars.items() if as_car(c).is_his}
         for n, c in his.items():
             # an HIS car's split changed by a bar pair of a fifth of its roll stiffness
-            track = as_car(c).corners[0].y - as_car(c).corners[1].y
+            from .car.loads import axles
+            track = axles(as_car(c))[0].track
             rate = 0.2 * sum(static[n][k] for k in ("roll_stiffness_front",
                                                     "roll_stiffness_rear")) / track ** 2
             studies[n] = split_study(c, total_bar_rate=rate, ay_g=STEER_AY_G, keep_bars=True)
@@ -165,6 +166,23 @@ def handling_section(cars: dict, tmp: Path, road=None, tradeoff_speed: float = 2
 
 
 def _tradeoff_text(trade) -> str:
-    d = trade.dominates()
-    return "Trade-off: " + ", ".join(f"{k} = {v}" for k, v in d.items()) if isinstance(d, dict) \
-        else f"Trade-off: {d}"
+    """One sentence per ride axis: which family's Pareto front is lower, where."""
+    parts = []
+    for y, what in (("bounce_acc_wk", "weighted heave acceleration"),
+                    ("tyre_force", "tyre force")):
+        d = trade.dominates(y)
+
+        def spans(key):
+            return ", ".join(f"{a:.2f}-{b:.2f}" for a, b in d[key]) or "nowhere"
+        if d["his_dominates"]:
+            verdict = "the HIS front dominates the conventional one"
+        elif d["conventional_dominates"]:
+            verdict = "the conventional front dominates the HIS one"
+        else:
+            verdict = "neither front dominates"
+        parts.append(f"On {what} {verdict} (HIS lower at roll gradients {spans('his_better_deg_per_g')} "
+                     f"deg/g, conventional lower at {spans('conventional_better_deg_per_g')} deg/g).")
+    return (f"Trade-off at {trade.speed:g} m/s: " + " ".join(parts) +
+            " Anti-roll bars resist roll only, so soft springs with stiff bars reach low roll "
+            "and low heave together; the HIS knobs (gas volume, valves) move roll but barely "
+            "heave.")

@@ -116,7 +116,9 @@ def test_full_car_report(capsys, his_file, tmp_path):
     assert code == 0, err
     assert RIDE_PENDING in stdout
     names = {p.name for p in out.iterdir()}
-    assert names == set(car_report_files()) | {MARKER}
+    assert names == set(car_report_files(car=load(his_file))) | {MARKER}
+    assert {"roll_frf.png", "roll_step.png", "step_steer.png", "understeer_split.png",
+            "tradeoff.png"} <= names
     results = json.loads((out / "results.json").read_text())
     assert set(results["modes"]["his"]) == BODY | HOPS
     assert results["stiffness"]["car"]["warp"] < results["stiffness"]["equivalent_realistic"]["warp"]
@@ -124,7 +126,11 @@ def test_full_car_report(capsys, his_file, tmp_path):
     ride = results["rms"]["quadrature"]["vehicles"]
     assert set(ride["his"]) == {"10", "30"} and "pitch_acc_we" in ride["his"]["10"]
     html = (out / "index.html").read_text()
-    assert html.count("<img") == len(results["figures"]) == 9
+    assert html.count("<img") == len(results["figures"]) == 14
+    hand = results["handling"]
+    assert set(hand["static"]) == set(results["modes"])       # keyed by the fleet's names
+    assert hand["step_steer"]["his"]["ay_g"] == 0.4 and hand["step_steer"]["his"]["speed"] == 25
+    assert "Handling" in html
     assert set(results["wheelbase_filtering_speeds_m_s"]) == {"bounce", "pitch"}
     assert results["lti"]["max_rel_err_mag"] <= 0.01
     assert "H2 route" in html

@@ -292,3 +292,18 @@ def test_readme_handling_numbers_are_the_librarys():
     assert f"({conv.warp_stiffness:,.0f} vs {his.warp_stiffness:,.0f} N/m)" in text
     assert f"{conv.warp_stiffness / his.warp_stiffness:.1f} times" in text
     assert f"soft car rolls {soft.roll_gradient_deg_per_g:.1f} deg/g" in text
+
+
+def test_cli_tradeoff_json_and_figure(capsys, tmp_path):
+    fig = tmp_path / "t.png"
+    code, out, _ = run(capsys, "tradeoff", "--speed", "20", "--out", str(fig), "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["speed"] == 20.0 and fig.read_bytes()[:4] == b"\x89PNG"
+    families = {d["family"] for d in data["designs"]}
+    assert families == {"his", "conventional"}
+    # a file of the user's that is not a PNG is never overwritten
+    mine = tmp_path / "notes.png"
+    mine.write_text("keep")
+    code, out, err = run(capsys, "tradeoff", "--out", str(mine))
+    assert code == 2 and mine.read_text() == "keep" and len(err.strip().splitlines()) == 1

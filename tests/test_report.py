@@ -16,7 +16,7 @@ from hisride.report import MARKER, build_report
 ROOT = Path(__file__).resolve().parents[1]
 EXPECTED = {"index.md", "index.html", "results.json", "rms.csv", "figure2_frf.png",
             "psd_10ms.png", "psd_30ms.png", "bode_exact_vs_lti.png", "pole_map.png",
-            "rms_bars.png"}
+            "rms_bars.png", "roll_frf.png", "roll_step.png"}    # the last two: Handling
 
 
 @pytest.fixture(scope="module")
@@ -56,6 +56,21 @@ def test_results_json_carries_everything(report_dir):
     assert data["road_filters"]["in_phase_max_error_db"] < 0.05
     assert len(data["reading"]) >= 9
     assert set(data["figures"]) == {n for n in EXPECTED if n.endswith(".png")}
+    hand = data["handling"]
+    assert set(hand["static"]) == {"his", "equivalent_bounce", "equivalent_roll"}
+    assert hand["roll_response"]["his"]["step"]["steady_roll_deg"] == pytest.approx(
+        0.5 * hand["static"]["his"]["roll_gradient_deg_per_g"], rel=1e-9)
+
+
+def test_a_half_car_without_cg_height_gets_a_note_not_figures(tmp_path):
+    import dataclasses
+    from hisride.report import build_report
+    v = hisride.typical()
+    bare = dataclasses.replace(v, body=dataclasses.replace(v.body, cg_height=None))
+    rep = build_report(bare, tmp_path / "r", speeds=(20.0,), quiet=True)
+    assert "roll_frf.png" not in rep.files
+    assert "body.cg_height" in rep.results["handling"]["skipped"]
+    assert "No handling analysis" in (tmp_path / "r" / "index.md").read_text()
 
 
 def test_rms_csv_and_changes_against_his(report_dir):
@@ -76,7 +91,7 @@ def test_rms_csv_and_changes_against_his(report_dir):
 
 def test_index_is_self_contained_and_reads_from_numbers(report_dir):
     html = (report_dir / "index.html").read_text()
-    assert html.count("data:image/png;base64,") == 6
+    assert html.count("data:image/png;base64,") == 8
     assert "src='http" not in html and 'src="http' not in html
     md = (report_dir / "index.md").read_text()
     for section in ("Vehicle parameters", "Derived quantities", "Modes", "Equivalent conventional cars",
@@ -93,7 +108,7 @@ def test_index_is_self_contained_and_reads_from_numbers(report_dir):
 def test_report_progress_and_quiet(tmp_path, capsys):
     assert main(["report", "--out", str(tmp_path / "r"), "--speeds", "15"]) == 0
     err = capsys.readouterr().err
-    assert "[1/7]" in err and "[7/7]" in err
+    assert "[1/8]" in err and "[8/8]" in err
     assert (tmp_path / "r" / "psd_15ms.png").exists()
     # a previous report is replaced as a whole: its psd_15ms.png goes
     assert main(["report", "--out", str(tmp_path / "r"), "--speeds", "12.5", "--quiet"]) == 0

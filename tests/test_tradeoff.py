@@ -215,9 +215,9 @@ def test_failing_designs_are_recorded_with_their_error(half):
                      spring_scales=(0.01, 1.0), bar_rates=(0.0,))
     assert len(trade.designs) == 4
     bad = {d.label: d for d in trade.failed()}
-    assert set(bad) == {"gas x2e+04, valves x1", "springs x0.01, bar 0 kN/m"}
-    assert bad["gas x2e+04, valves x1"].error.startswith("ParameterError: ")
-    assert "gas_volume" in bad["gas x2e+04, valves x1"].error
+    assert set(bad) == {"gas x20000, valves x1", "springs x0.01, bar 0 kN/m"}
+    assert bad["gas x20000, valves x1"].error.startswith("ParameterError: ")
+    assert "gas_volume" in bad["gas x20000, valves x1"].error
     assert bad["springs x0.01, bar 0 kN/m"].error.startswith("ModelError: ")
     for d in bad.values():
         assert (d.roll_gradient_deg_per_g, d.bounce_acc_wk, d.tyre_force) == (None, None, None)
@@ -356,7 +356,8 @@ def test_progress_is_reported_per_design(half, capsys):
 @pytest.mark.parametrize("kwargs", [
     dict(gas_scales=()), dict(gas_scales=(0.0,)), dict(valve_scales=(-1.0,)),
     dict(spring_scales=("a",)), dict(spring_scales=(1.0, 1.0)), dict(bar_rates=(-1.0,)),
-    dict(bar_rates=(float("nan"),)), dict(gas_scales=2.0), dict(speed=-1.0),
+    dict(bar_rates=(float("nan"),)), dict(gas_scales=2.0), dict(gas_scales=(10 ** 400,)),
+    dict(bar_rates=(1e15,)), dict(speed=-1.0),
     dict(road="C"), dict(band_hz=(0.0, np.inf)), dict(progress="yes"), dict(rtol=1.0)])
 def test_bad_arguments_raise_parameter_errors(half, kwargs):
     with pytest.raises(ParameterError):

@@ -35,7 +35,7 @@ from ..errors import ParameterError
 from ..io import (_array, _build, _check_depth, _element, _fmt, _inline, _join, _section, _table,
                   hydraulics_tables, parse_toml, read_vehicle_text, vehicle_from_dict,
                   vehicle_to_toml)
-from ..params import Accumulator, Branch, Cylinder, Fluid, Vehicle, _check_name
+from ..params import FIELD_UNITS, Accumulator, Branch, Cylinder, Fluid, Vehicle, _check_name
 from .params import (MAX_CORNERS, AntiRollBar, BodyPoint, Car, CarBody, CarCorner,
                      CarHydraulics, Edge, Network, Tap)
 
@@ -229,7 +229,6 @@ def car_to_toml(car: Car, comments: bool = True) -> str:
     lines += ["", "[body]", f"mass = {_fmt(car.body.mass)}" + ("  # kg" if comments else "")]
     for f in ("roll_inertia", "pitch_inertia", "cg_height", "yaw_inertia"):
         if getattr(car.body, f) is not None:
-            from ..params import FIELD_UNITS
             lines.append(f"{f} = {_fmt(getattr(car.body, f))}"
                          + (f"  # {FIELD_UNITS[f]}" if comments else ""))
     for c in car.corners:
@@ -239,7 +238,6 @@ def car_to_toml(car: Car, comments: bool = True) -> str:
                 continue
             unit = {"x": "m, forward of the CG", "y": "m, left of the CG"}.get(f.name)
             if unit is None and f.name != "name":
-                from ..params import FIELD_UNITS
                 unit = FIELD_UNITS[f.name]
             lines.append(f"{f.name} = {_fmt(getattr(c, f.name))}"
                          + (f"  # {unit}" if comments and unit else ""))

@@ -4,8 +4,10 @@ and the ride-handling trade-off (the body-load model of
 
 from .static import HandlingTable, as_car, handling_table
 from .roll import RollResponse, roll_frf, roll_response
-from .yaw import SteerResponse, axle_cornering_stiffness, step_steer, understeer_gradient, yaw_roll_lti
+from .yaw import (SplitStudy, SteerResponse, axle_cornering_stiffness, split_study, step_steer,
+                  understeer_gradient, yaw_roll_lti)
+from .tradeoff import Tradeoff, pareto_mask, tradeoff
 
 __all__ = ["HandlingTable", "as_car", "handling_table", "RollResponse", "roll_frf", "roll_response",
            "SteerResponse", "axle_cornering_stiffness", "step_steer", "understeer_gradient",
-           "yaw_roll_lti"]
+           "yaw_roll_lti", "SplitStudy", "split_study", "Tradeoff", "pareto_mask", "tradeoff"]

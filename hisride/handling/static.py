@@ -23,7 +23,7 @@ For a steady lateral acceleration a_y the loaded model
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -295,7 +295,7 @@ class Tradeoff:
 
         Values are compared to :data:`PARETO_DIGITS` significant digits:
         designs that differ by rounding only (a bar changes the heave RMS of a
-        symmetric car by ~1e-13 relative) tie, and of tied designs only the
+        symmetric car by ~1e-11 relative) tie, and of tied designs only the
         one with the smaller roll gradient is on the front.
 
         Parameters
@@ -571,13 +571,18 @@ def matched_bar_rate(equivalent: Car, target_deg_per_g: float) -> float | None:
 def _knobs(name: str, values, allow_zero: bool = False) -> tuple:
     if isinstance(values, (str, bytes, dict)) or not hasattr(values, "__iter__"):
         raise ParameterError(name, values, "must be a sequence of numbers")
+    allowed = f"must hold finite numbers {'>= 0' if allow_zero else '> 0'}"
     out = []
     for v in values:
-        ok = not isinstance(v, bool) and isinstance(v, numbers.Real) and math.isfinite(float(v)) \
-            and (v > 0 or (allow_zero and v == 0))
-        if not ok:
-            raise ParameterError(name, values, f"must hold finite numbers {'>= 0' if allow_zero else '> 0'}")
-        out.append(float(v))
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            raise ParameterError(name, values, allowed)
+        try:
+            x = float(v)
+        except OverflowError:
+            raise ParameterError(name, values, allowed) from None
+        if not math.isfinite(x) or not (x > 0 or (allow_zero and x == 0)):
+            raise ParameterError(name, values, allowed)
+        out.append(x)
     if not 1 <= len(out) <= MAX_KNOB_VALUES:
         raise ParameterError(name, values, f"must hold 1 to {MAX_KNOB_VALUES} values")
     if len(set(out)) != len(out):
