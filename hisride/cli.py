@@ -686,6 +686,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .cli_handling import add_handling_commands
     add_handling_commands(sub, common)
+    from .cli_sweep import add_sweep_commands
+    add_sweep_commands(sub, common)
 
     sp = sub.add_parser("vehicle", help="write a preset vehicle file, or check one")
     group = sp.add_mutually_exclusive_group(required=True)

@@ -1,6 +1,6 @@
 """The design-sweep commands of the ``hisride`` command line: ``sweep``
 (:func:`hisride.sweep.runner.run_sweep` on an embedded Dask cluster or the
-one at ``--scheduler``)."""
+one at ``--scheduler``) and ``optimize`` (:func:`hisride.sweep.optimize.run_optimize`)."""
 
 from __future__ import annotations
 
@@ -52,6 +52,28 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_optimize(args) -> int:
+    from .cli import _dump
+    from .errors import ParameterError
+    try:
+        import dask.distributed  # noqa: F401 - the sweep extra
+        import pymoo  # noqa: F401
+        import pyarrow  # noqa: F401
+    except ImportError as err:
+        raise ParameterError("optimize", err.name, "needs the sweep extra: pip install "
+                             "'hisride[sweep]' (dask[distributed], pyarrow, pymoo)") from None
+    from .sweep.optimize import load_optimize, run_optimize
+    summary = run_optimize(load_optimize(args.spec), args.out, workers=args.workers,
+                           scheduler=args.scheduler, progress=not args.quiet)
+    if args.json:
+        _dump(summary)
+        return 0
+    print(f"optimize: {summary['pareto_designs']} Pareto designs from "
+          f"{summary['evaluations']} evaluations in {summary['seconds']:.1f} s")
+    print(f"results: {summary['out']}/pareto.parquet")
+    return 0
+
+
 def add_sweep_commands(sub, common=None) -> None:
     """Register ``sweep`` on the subparsers ``sub`` (``common`` is accepted for
     symmetry with :func:`hisride.cli_handling.add_handling_commands`; a sweep
@@ -77,3 +99,19 @@ def add_sweep_commands(sub, common=None) -> None:
                                                         "designs_per_s, out as JSON")
     sp.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     sp.set_defaults(func=_cmd_sweep)
+
+    sp = sub.add_parser("optimize", help="NSGA-II over a sweep spec's parameters with "
+                                         "[[objectives]] and [[constraints]], on Dask")
+    sp.add_argument("spec", metavar="SPEC.toml", help="a sweep spec plus [[objectives]] "
+                                                      "(minimize/maximize = column), "
+                                                      "[[constraints]] and [optimize]")
+    sp.add_argument("--out", required=True, metavar="DIR",
+                    help="new, empty, or a previous optimisation directory")
+    group = sp.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=_workers, default=None, metavar="N",
+                       help="worker processes of the embedded Dask cluster")
+    group.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on the Dask cluster at ADDRESS instead")
+    sp.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp.set_defaults(func=_cmd_optimize)

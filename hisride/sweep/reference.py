@@ -54,9 +54,18 @@ class BatchResult:
     error: np.ndarray
     error_estimate: np.ndarray
 
+    def __len__(self) -> int:
+        return int(self.error.shape[0])
+
     @property
     def n(self) -> int:
-        return len(self.error)
+        """Rows (designs)."""
+        return len(self)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Boolean mask of the rows that succeeded."""
+        return np.array([e is None for e in self.error], dtype=bool)
 
     @property
     def failed(self) -> int:

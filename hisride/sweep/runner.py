@@ -31,7 +31,12 @@ hisride installed (``dask scheduler`` on one host, ``dask worker
 tcp://HOST:8786 --nthreads 1 --nworkers N`` on each; or any deployment of
 Dask that gives an address), then ``hisride sweep SPEC.toml --out DIR
 --scheduler tcp://HOST:8786``.  The workers need no shared file system: the
-results stream back to the client, which writes DIR.
+results stream back to the client, which writes DIR.  Start the workers with
+``DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON__MALLOC_TRIM_THRESHOLD_=None`` in
+their environment (the embedded cluster does the same): Dask's default trim
+threshold makes the batched evaluator several times slower.  Identical tables
+on other machines need the same versions of hisride, numpy and scipy (and
+the same CPU family: the last bits of floating point may differ otherwise).
 """
 
 from __future__ import annotations
@@ -39,6 +44,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import errno
+import functools
+import hashlib
 import json
 import logging
 import math
@@ -58,7 +65,8 @@ from .. import __version__
 from ..errors import ModelError, ParameterError
 from .spec import SweepSpec, designs, load_spec, spec_digest
 
-__all__ = ["run_sweep", "SweepSummary", "default_evaluator", "evaluator_name", "MARKER",
+__all__ = ["run_sweep", "SweepSummary", "default_evaluator", "evaluator_name", "dask_client",
+           "MARKER",
            "RESULTS", "PARTS", "MAX_WORKERS", "table_schema", "read_results"]
 
 #: Marker file of a sweep directory.
@@ -84,6 +92,11 @@ MIN_CHUNKS = 32
 #: The BLAS / OpenMP thread variables set to 1 in the embedded cluster's workers.
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                 "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS", "BLIS_NUM_THREADS")
+#: glibc malloc variables kept out of the embedded cluster's workers.  Dask sets
+#: MALLOC_TRIM_THRESHOLD_=65536 by default; any fixed value turns off glibc's
+#: dynamic mmap threshold, so that every temporary array above 128 kB is a fresh
+#: mmap that page-faults: the batched evaluator ran 4x slower (measured).
+_MALLOC_VARS = ("MALLOC_TRIM_THRESHOLD_",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,15 +142,22 @@ class SweepSummary:
 
 # --- the evaluator ---------------------------------------------------------------------
 
-def default_evaluator():
-    """:func:`hisride.sweep.batch.evaluate` when it exists, else the reference
-    per-design loop :func:`hisride.sweep.reference.evaluate_reference`."""
+def default_evaluator(vehicle=None):
+    """The evaluator a sweep of ``vehicle`` runs on: the batched
+    :func:`hisride.sweep.batch.evaluate` for a half-car (or when ``vehicle`` is
+    not given), where it exists; else (a corner-form car, or no batched
+    evaluator) the reference per-design loop
+    :func:`hisride.sweep.reference.evaluate_reference`."""
+    from .reference import evaluate_reference
+    if vehicle is not None:
+        from ..params import Vehicle
+        if not isinstance(vehicle, Vehicle):
+            return evaluate_reference
     try:
         from .batch import evaluate
     except ImportError as err:
         if err.name not in (f"{__package__}.batch", "batch"):
             raise                 # batch exists but an import inside it failed: a bug
-        from .reference import evaluate_reference
         return evaluate_reference
     return evaluate
 
@@ -449,6 +469,10 @@ def _check_resume(marker: dict, digest: str, name: str, chunk_size, shown: str) 
         raise ParameterError("--resume", shown, f"the sweep there was started by hisride "
                              f"{marker.get('hisride_version')}, this is {__version__}; give "
                              "another directory")
+    if marker.get("code_digest") != code_digest():
+        raise ParameterError("--resume", shown, "hisride's code has changed since the sweep "
+                             "there started (its source digest differs), so the table would "
+                             "not be identical; start over in another directory")
     size = marker.get("chunk_size")
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
         raise ParameterError("--resume", shown, f"{MARKER} is damaged (chunk_size = "
@@ -462,7 +486,8 @@ def _check_resume(marker: dict, digest: str, name: str, chunk_size, shown: str) 
 def _marker(spec, digest, name, size, n_chunks, status, started) -> dict:
     return {"kind": _MARKER_KIND, "hisride_version": __version__, "spec_digest": digest,
             "designs": spec.n_designs, "chunk_size": size, "chunks": n_chunks,
-            "evaluator": name, "status": status, "started": started, "pid": os.getpid(),
+            "evaluator": name, "code_digest": code_digest(), "status": status,
+            "started": started, "pid": os.getpid(),
             "host": socket.gethostname()}
 
 
@@ -490,14 +515,18 @@ def _check_workers(workers, scheduler) -> None:
 
 
 @contextlib.contextmanager
-def _client(workers, scheduler):
-    """(client, worker threads): the cluster at ``scheduler``, else an embedded
-    LocalCluster of ``workers`` single-threaded processes (one BLAS thread each)."""
+def dask_client(workers=None, scheduler=None):
+    """``with dask_client(workers, scheduler) as (client, threads)``: a client of
+    the cluster at ``scheduler``, else of an embedded LocalCluster of
+    ``workers`` (default: the cores) single-threaded processes, one BLAS thread
+    each and without Dask's malloc trim threshold (see :data:`_MALLOC_VARS`);
+    ``threads`` counts the cluster's worker threads."""
+    _check_workers(workers, scheduler)
     import dask
     from dask.distributed import Client, LocalCluster
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError, ValueError) as err:
             raise ParameterError("--scheduler", scheduler, f"cannot be reached "
                                  f"({' '.join(str(err).split()) or type(err).__name__})") \
@@ -511,6 +540,7 @@ def _client(workers, scheduler):
             info = client.scheduler_info(n_workers=-1) \
                 if "n_workers" in _params(client.scheduler_info) else client.scheduler_info()
             threads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
+            _warm_up(client, scheduler)
             yield client, max(1, threads)
         finally:
             client.close()
@@ -518,14 +548,56 @@ def _client(workers, scheduler):
     n = workers or _cores()
     env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
     env.update({k: "1" for k in _THREAD_VARS})
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+    env.update({k: None for k in _MALLOC_VARS})
+    # The nannies copy os.environ into every worker they spawn (and restart),
+    # and an earlier cluster of this process left its MALLOC_TRIM_THRESHOLD_ there.
+    saved = {k: os.environ.pop(k) for k in _MALLOC_VARS if k in os.environ}
     try:
-        with Client(cluster) as client:
-            yield client, n
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            try:
+                with Client(cluster) as client:
+                    _warm_up(client, None)
+                    yield client, n
+            finally:
+                cluster.close()
     finally:
-        cluster.close()
+        os.environ.update(saved)
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """SHA-256 (hex) of hisride's Python sources: a sweep is resumed, and run on
+    workers, only by the same code (the table would not be identical otherwise)."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode() + b"\0")
+        h.update(hashlib.sha256(p.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def _import_hisride() -> str:
+    import importlib
+    return importlib.import_module("hisride.sweep.runner").code_digest()
+
+
+def _warm_up(client, scheduler) -> None:
+    """Import hisride on every worker now (seconds each, in parallel), so that the
+    first chunks' timings are the evaluation's; a worker without hisride (or
+    with other code) is named here rather than failing every chunk."""
+    try:
+        digests = client.run(_import_hisride)
+    except ImportError as err:
+        raise ParameterError("--scheduler", scheduler, f"has workers that cannot import "
+                             f"hisride ({err}); install the same hisride there") from None
+    other = [w for w, dig in digests.items() if dig != code_digest()]
+    if other:
+        raise ParameterError("--scheduler", scheduler, f"has workers ({other[0]}"
+                             f"{f' and {len(other) - 1} more' if len(other) > 1 else ''}) "
+                             f"running other hisride code than this client ({__version__}); "
+                             "install the same hisride there")
 
 
 def _params(func) -> tuple:
@@ -538,7 +610,7 @@ def _params(func) -> tuple:
 
 def _progress(total, initial, enabled):
     from tqdm import tqdm
-    return tqdm(total=total, initial=initial, unit="design", unit_scale=True,
+    return tqdm(total=total, initial=initial, unit="design", unit_scale=total >= 10_000,
                 desc="hisride sweep", file=sys.stderr, disable=not enabled, smoothing=0.1,
                 mininterval=0.5, dynamic_ncols=True)
 
@@ -669,61 +741,77 @@ def run_sweep(spec, out, workers=None, scheduler=None, resume: bool = False, eva
     if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(
             chunk_size, int) or chunk_size < 1):
         raise ParameterError("chunk_size", chunk_size, "must be an integer >= 1 (or None)")
-    evaluator = default_evaluator() if evaluator is None else evaluator
+    evaluator = default_evaluator(spec.base()) if evaluator is None else evaluator
     if not callable(evaluator):
         raise ParameterError("evaluator", evaluator, "must be callable (see "
                              "hisride.sweep.reference.evaluate_reference)")
     name = evaluator_name(evaluator)
     digest = spec_digest(spec)
-    n = spec.n_designs
     d, shown = _check_out(out)
+    created = not d.exists()
     d.mkdir(exist_ok=True)
+    try:
+        return _run_locked(spec, d, shown, workers, scheduler, resume, evaluator, name,
+                           digest, progress, chunk_size, t0, started)
+    except BaseException:
+        if created:                        # nothing written yet: leave no empty directory
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
+
+
+def _run_locked(spec, d, shown, workers, scheduler, resume, evaluator, name, digest, progress,
+                chunk_size, t0, started) -> SweepSummary:
+    n = spec.n_designs
     with _locked(d, shown):
         _check_out(d)                      # again, under the lock
         marker = _read_marker(d)
         complete = marker is not None and marker.get("status") == "complete" \
             and (d / RESULTS).is_file()
-        if marker is not None and resume:
+        resumed = marker is not None and resume
+        if resumed:
             size = _check_resume(marker, digest, name, chunk_size, shown)
+            n_chunks = math.ceil(n / size)
+            if complete:                   # nothing left: report the finished sweep
+                _remove_parts(d)
+                return SweepSummary(designs=n, failed=_failed_in(d / RESULTS),
+                                    seconds=time.perf_counter() - t0, designs_per_s=0.0,
+                                    out=str(d), chunks=n_chunks, resumed=True)
+            done = _done_chunks(d, spec, n_chunks, size)
         else:
-            if marker is not None:
-                if not complete:
-                    raise ParameterError("--out", shown, "holds an unfinished sweep; continue "
-                                         "it with --resume (same spec), or remove it or give "
-                                         "another directory")
-                _clear(d)                  # a finished sweep is replaced
-            for entry in os.listdir(d):    # temporary files of a first marker write
-                if entry.startswith(f"{MARKER}.tmp-"):
-                    (d / entry).unlink()
-            marker, complete = None, False
+            if marker is not None and not complete:
+                raise ParameterError("--out", shown, "holds an unfinished sweep; continue "
+                                     "it with --resume (same spec), or remove it or give "
+                                     "another directory")
             size = chunk_size or _chunk_size(evaluator, n)
-        n_chunks = math.ceil(n / size)
-        resumed = marker is not None
-        if complete:                       # nothing left: report the finished sweep
-            _remove_parts(d)
-            return SweepSummary(designs=n, failed=_failed_in(d / RESULTS),
-                                seconds=time.perf_counter() - t0, designs_per_s=0.0,
-                                out=str(d), chunks=n_chunks, resumed=True)
-        if marker is None:
-            _write_json(d / MARKER, _marker(spec, digest, name, size, n_chunks, "running",
-                                            started))
-        if not (d / SPEC).is_file():
-            _write_text(d / SPEC, spec.text)
-        if not (d / VEHICLE).is_file():
-            from ..car.io import to_toml
-            _write_text(d / VEHICLE, to_toml(spec.base()))
-        (d / PARTS).mkdir(exist_ok=True)
-        done = _done_chunks(d, spec, n_chunks, size)
+            n_chunks = math.ceil(n / size)
+            done = set()
         todo = [k for k in range(n_chunks) if k not in done]
         initial = sum(min(n, (k + 1) * size) - k * size for k in done)
         t_start = time.perf_counter()
         computed, threads = 0, 0
         t_compute = t_start
-        if todo:
-            with _progress(n, initial, progress) as bar, \
-                    _client(workers, scheduler) as (client, threads):
-                t_compute = time.perf_counter()
-                computed = _compute(client, threads, spec, d, todo, size, evaluator, bar)
+        # the cluster first: a previous sweep is replaced only once it can be
+        with (dask_client(workers, scheduler) if todo else contextlib.nullcontext((None, 0))) \
+                as (client, threads):
+            if not resumed:
+                if marker is not None:
+                    _clear(d)              # the finished sweep there is replaced
+                for entry in os.listdir(d):    # temporary files of a first marker write
+                    if entry.startswith(f"{MARKER}.tmp-"):
+                        (d / entry).unlink()
+                _write_json(d / MARKER, _marker(spec, digest, name, size, n_chunks,
+                                                "running", started))
+            if not (d / SPEC).is_file():
+                _write_text(d / SPEC, spec.text)
+            if not (d / VEHICLE).is_file():
+                from ..car.io import to_toml
+                _write_text(d / VEHICLE, to_toml(spec.base()))
+            (d / PARTS).mkdir(exist_ok=True)
+            if todo:
+                with _progress(n, initial, progress) as bar:
+                    t_compute = time.perf_counter()
+                    computed = _compute(client, threads, spec, d, todo, size, evaluator, bar)
         t_merge = time.perf_counter()
         failed = _merge(d, spec, n_chunks)
         t_end = time.perf_counter()
@@ -736,6 +824,7 @@ def run_sweep(spec, out, workers=None, scheduler=None, resume: bool = False, eva
                 "columns": list(spec.columns), "sample": {"kind": spec.kind, "n": spec.n,
                                                           "seed": spec.seed},
                 "chunks": n_chunks, "chunk_size": size, "evaluator": name,
+                "code_digest": code_digest(),
                 "cluster": scheduler if scheduler is not None else "local",
                 "workers": threads, "resumed": resumed, "designs_computed": computed,
                 "seconds": seconds, "seconds_startup": t_compute - t_start,
