@@ -22,18 +22,21 @@ def _workers(text: str) -> int:
     return n
 
 
+def _need(command: str, *modules) -> None:
+    """A one-line error naming the sweep extra when one of ``modules`` is missing."""
+    import importlib.util
+    from .errors import ParameterError
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ParameterError(command, missing[0], "needs the sweep extra: pip install "
+                             "'hisride[sweep]' (dask[distributed], pyarrow, pymoo, tqdm)")
+
+
 def _cmd_sweep(args) -> int:
     from .cli import _dump
-    from .errors import ParameterError
-    try:
-        from .sweep.runner import run_sweep
-        from .sweep.spec import load_spec
-        import dask.distributed  # noqa: F401 - the sweep extra
-        import pyarrow  # noqa: F401
-        import tqdm  # noqa: F401
-    except ImportError as err:
-        raise ParameterError("sweep", err.name, "needs the sweep extra: pip install "
-                             "'hisride[sweep]' (dask[distributed], pyarrow, tqdm)") from None
+    _need("sweep", "dask", "distributed", "pyarrow", "tqdm")
+    from .sweep.runner import run_sweep
+    from .sweep.spec import load_spec
     spec = load_spec(args.spec)
     summary = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
                         resume=args.resume, progress=not args.quiet)
@@ -54,14 +57,7 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_optimize(args) -> int:
     from .cli import _dump
-    from .errors import ParameterError
-    try:
-        import dask.distributed  # noqa: F401 - the sweep extra
-        import pymoo  # noqa: F401
-        import pyarrow  # noqa: F401
-    except ImportError as err:
-        raise ParameterError("optimize", err.name, "needs the sweep extra: pip install "
-                             "'hisride[sweep]' (dask[distributed], pyarrow, pymoo)") from None
+    _need("optimize", "dask", "distributed", "pyarrow", "pymoo")
     from .sweep.optimize import load_optimize, run_optimize
     summary = run_optimize(load_optimize(args.spec), args.out, workers=args.workers,
                            scheduler=args.scheduler, progress=not args.quiet)

@@ -42,7 +42,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from .params import (FIELD_UNITS, MAX_ELEMENTS, Accumulator, Body, Branch, Circuit, Corner,
-                     Cylinder, Fluid, Hydraulics, Pipe, Valve, Vehicle, _check_name)
+                     Cylinder, Fluid, Hydraulics, OrificeValve, Pipe, Valve, Vehicle, _check_name)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -82,7 +82,7 @@ def _table(data, path: str) -> dict:
 def _build(cls, data, path: str, **children):
     """Instantiate the dataclass ``cls`` from table ``data`` found at ``path``."""
     data = _table(data, path)
-    known = {f.name for f in dataclasses.fields(cls)}
+    known = {f.name for f in dataclasses.fields(cls) if f.init}
     for key in data:
         if key not in known:
             raise ParameterError(_join(path, key), data[key],
@@ -90,7 +90,7 @@ def _build(cls, data, path: str, **children):
     kwargs = dict(data)
     kwargs.update(children)
     for f in dataclasses.fields(cls):
-        if f.name not in kwargs and f.default is dataclasses.MISSING \
+        if f.init and f.name not in kwargs and f.default is dataclasses.MISSING \
                 and f.default_factory is dataclasses.MISSING:
             raise ParameterError(f"{path}.{f.name}", None, "missing; it is required")
     try:
@@ -101,16 +101,28 @@ def _build(cls, data, path: str, **children):
         raise ParameterError(f"{path}.{leaf}", err.value, err.allowed) from None
 
 
+_VALVE_KINDS = {"linear": Valve, "orifice": OrificeValve}
+
+
 def _element(data, path: str):
     data = _table(data, path)
     kind = data.get("type")
     rest = {k: v for k, v in data.items() if k != "type"}
     if kind == "valve":
-        return _build(Valve, rest, path)
+        law = rest.pop("kind", "linear")
+        if law not in _VALVE_KINDS:
+            raise ParameterError(f"{path}.kind", law, "must be 'linear' (the default: "
+                                 "resistance) or 'orifice' (laminar_resistance and coefficient, "
+                                 "or discharge_coefficient and area)")
+        return _build(_VALVE_KINDS[law], rest, path)
     if kind == "pipe":
         return _build(Pipe, rest, path)
     if kind == "branch":
-        acc = _build(Accumulator, rest.get("accumulator"), f"{path}.accumulator")
+        acc = rest.get("accumulator")
+        if isinstance(acc, dict) and "gas_volume" not in acc and \
+                ("precharge_pressure" in acc or "precharge_volume" in acc):
+            acc = dict(acc, gas_volume=None)      # the precharge gives the gas volume
+        acc = _build(Accumulator, acc, f"{path}.accumulator")
         sub = _array(rest.get("elements", []), f"{path}.elements", "elements")
         elements = tuple(_element(e, f"{path}.elements[{i}]") for i, e in enumerate(sub))
         for i, e in enumerate(elements):
@@ -411,6 +423,8 @@ def load_vehicle(path) -> Vehicle:
 def _fmt(value) -> str:
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ParameterError("value", value, "must be finite to be written")
@@ -421,26 +435,44 @@ def _fmt(value) -> str:
     return repr(value)
 
 
+def _given(obj) -> list:
+    """(name, value) of the fields of ``obj`` a file holds: its arguments, less
+    the optional ones not given (None), so a file without them reads and
+    writes as it always did."""
+    out = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if not f.init or value is None:
+            continue
+        out.append((f.name, value))
+    return out
+
+
+def accumulator_inline(acc: Accumulator) -> str:
+    """The inline-table body of an accumulator (its given fields)."""
+    return ", ".join(f"{name} = {_fmt(value)}" for name, value in _given(acc))
+
+
 def _inline(obj) -> str:
     if isinstance(obj, Branch):
-        acc = ", ".join(f"{f.name} = {_fmt(getattr(obj.accumulator, f.name))}"
-                        for f in dataclasses.fields(Accumulator))
+        acc = accumulator_inline(obj.accumulator)
         sub = ", ".join(_inline(e) for e in obj.elements)
         return f'{{type = "branch", accumulator = {{{acc}}}, elements = [{sub}]}}'
     kind = "valve" if isinstance(obj, Valve) else "pipe"
-    body = ", ".join(f"{f.name} = {_fmt(getattr(obj, f.name))}" for f in dataclasses.fields(obj))
+    fields = _given(obj)
+    if isinstance(obj, Valve) and obj.kind != "linear":
+        fields.insert(0, ("kind", obj.kind))
+    body = ", ".join(f"{name} = {_fmt(value)}" for name, value in fields)
     return f'{{type = "{kind}", {body}}}'
 
 
 def _section(lines: list, header: str, obj, comments: bool) -> None:
     lines.append("")
     lines.append(f"[{header}]")
-    for f in dataclasses.fields(obj):
-        if getattr(obj, f.name) is None:            # an optional field not given
-            continue
-        unit = FIELD_UNITS.get(f.name) if comments else None
-        comment = f"  # {unit} {_COMMENTS.get(f.name, '')}".rstrip() if unit else ""
-        lines.append(f"{f.name} = {_fmt(getattr(obj, f.name))}{comment}")
+    for name, value in _given(obj):               # optional fields not given are left out
+        unit = FIELD_UNITS.get(name) if comments else None
+        comment = f"  # {unit} {_COMMENTS.get(name, '')}".rstrip() if unit else ""
+        lines.append(f"{name} = {_fmt(value)}{comment}")
 
 
 def vehicle_to_toml(vehicle: Vehicle, comments: bool = True) -> str:

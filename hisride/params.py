@@ -60,11 +60,31 @@ roll_centre_height  m           -10      10       0.05
 cornering_stiffness N/rad       1        1e8      6e4
 load_sensitivity    1/N         0        1e-2     1e-4
 unsprung_cg_height  m           0        100      0.3
+laminar_resistance  Pa s/m^3    1        1e15     1.5e8
+coefficient         Pa s^2/m^6  1        1e24     1e12
+discharge_coefficient -         0.01     1        0.7
+area                m^2         1e-10    1        3e-5
+precharge_pressure  Pa          1e2      1e10     9e5
+precharge_volume    m^3         1e-9     10       1.15e-3
 ==================  ==========  =======  =======  =============
 
 The last six (handling) are optional (``None``: not given; canonical values
 from the full-car presets); only the handling analyses
 (:mod:`hisride.handling`) read them, so they never change a ride number.
+
+The last six (nonlinear elements, issue 15) are optional too: an orifice
+valve (:class:`OrificeValve`: ``laminar_resistance`` R_0 and either the
+orifice ``coefficient`` K or a ``discharge_coefficient`` Cd with an
+``area`` A, K = rho / (2 Cd^2 A^2)) and an accumulator's precharge
+(:class:`Accumulator` ``precharge_pressure`` p_0 and ``precharge_volume``
+V_0, in place of ``gas_volume``); canonical values from
+:func:`hisride.nonlinear.example_car`.  The discharge coefficient keeps its
+physical range.  A cylinder may also be ``stroke_dependent`` (a bool: its
+chambers hold V_0 + A e in the nonlinear model).  Every linear model of such
+a car is its linearisation about the static equilibrium: an orifice is the
+linear valve R_0 (zero mean flow), a precharged accumulator has the gas
+volume V_m = V_0 (p_0 / p_m)^(1/n) at the static pressure p_m, and a
+stroke-dependent chamber its volume V_0 at e = 0.
 
 Relations checked as well: rod < bore; the two ports of a circuit differ and
 no chamber belongs to two circuits (so there are at most two circuits);
@@ -83,13 +103,13 @@ from __future__ import annotations
 import math
 import numbers
 import re
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Union
 
 from .errors import ParameterError
 
 __all__ = [
-    "Body", "Corner", "Fluid", "Cylinder", "Valve", "Pipe", "Accumulator",
+    "Body", "Corner", "Fluid", "Cylinder", "Valve", "OrificeValve", "Pipe", "Accumulator",
     "Branch", "Port", "Circuit", "Hydraulics", "Vehicle",
     "FRICTION_MODELS", "SIDES", "CHAMBERS", "FIELD_UNITS", "FIELD_BOUNDS",
     "MAX_NAME_LENGTH", "MAX_ELEMENTS", "safe_name",
@@ -109,6 +129,8 @@ FIELD_UNITS = {
     "gas_volume": "m^3", "pressure": "Pa", "polytropic_index": "-",
     "cg_height": "m", "yaw_inertia": "kg m^2", "roll_centre_height": "m",
     "cornering_stiffness": "N/rad", "load_sensitivity": "1/N", "unsprung_cg_height": "m",
+    "laminar_resistance": "Pa s/m^3", "coefficient": "Pa s^2/m^6", "discharge_coefficient": "-",
+    "area": "m^2", "precharge_pressure": "Pa", "precharge_volume": "m^3",
 }
 
 #: Closed plausibility range (min, max) of every numeric field, in the unit
@@ -127,6 +149,9 @@ FIELD_BOUNDS = {
     "cg_height": (1e-3, 100.0), "yaw_inertia": (1e-6, 1e8), "roll_centre_height": (-10.0, 10.0),
     "cornering_stiffness": (1.0, 1e8), "load_sensitivity": (0.0, 1e-2),
     "unsprung_cg_height": (0.0, 100.0),
+    "laminar_resistance": (1.0, 1e15), "coefficient": (1.0, 1e24),
+    "discharge_coefficient": (0.01, 1.0), "area": (1e-10, 1.0),
+    "precharge_pressure": (1e2, 1e10), "precharge_volume": (1e-9, 10.0),
 }
 
 #: The optional handling fields of a body and of a corner (``None``: not given).
@@ -141,7 +166,8 @@ def _optional(obj, names) -> None:
         if getattr(obj, name) is not None:
             _number(obj, name)
 
-_BOUND_NOTES = {"polytropic_index": " (1 isothermal, 1.4 adiabatic air)"}
+_BOUND_NOTES = {"polytropic_index": " (1 isothermal, 1.4 adiabatic air)",
+                "discharge_coefficient": " (an orifice's Cd, at most 1)"}
 
 #: Longest vehicle or circuit name [characters].
 MAX_NAME_LENGTH = 64
@@ -425,18 +451,27 @@ class Cylinder:
         Mean volume of the full-bore chamber [m^3].
     volume_upper : float
         Mean volume of the annulus chamber [m^3].
+    stroke_dependent : bool or None
+        None (not given, default) or False: the chambers keep their mean volumes.  True: in the
+        nonlinear model (:mod:`hisride.nonlinear`) they hold V_0 + A_p e and
+        V_0 - A_a e, so their stiffness beta / V changes with stroke; every
+        linear model uses V_0 (the linearisation at e = 0).
     """
 
     bore: float
     rod: float
     volume_lower: float
     volume_upper: float
+    stroke_dependent: bool | None = None
 
     def __post_init__(self):
         _number(self, "bore")
         _number(self, "rod")
         _number(self, "volume_lower")
         _number(self, "volume_upper")
+        if self.stroke_dependent is not None and not isinstance(self.stroke_dependent, bool):
+            raise ParameterError("Cylinder.stroke_dependent", _shown(self.stroke_dependent),
+                                 "must be true or false")
         if self.rod >= self.bore:
             raise ParameterError("Cylinder.rod", self.rod,
                                  f"must be smaller than the bore ({self.bore} m)")
@@ -477,8 +512,76 @@ class Valve:
 
     resistance: float
 
+    #: The valve's flow law in the vehicle file (``kind = ...``).
+    kind = "linear"
+
     def __post_init__(self):
         _number(self, "resistance")
+
+    @property
+    def is_linear(self) -> bool:
+        """True for the linear valve (every model treats it alike)."""
+        return True
+
+
+@dataclass(frozen=True)
+class OrificeValve(Valve):
+    """Orifice damper valve: Delta p = R_0 q + K q |q|.
+
+    Give either ``coefficient`` K or both ``discharge_coefficient`` Cd and
+    ``area`` A (then K = rho / (2 Cd^2 A^2), rho the fluid density:
+    :meth:`orifice_coefficient`).  Every linear model sees the valve
+    linearised at zero mean flow, ``resistance`` = R_0 (derived, not an
+    argument); :mod:`hisride.nonlinear` uses the full law.
+
+    Attributes
+    ----------
+    laminar_resistance : float
+        R_0 [Pa s/m^3], > 0: keeps the flow law smooth (Lipschitz) at q = 0
+        and is the valve's linearisation.
+    coefficient : float or None
+        Orifice coefficient K [Pa s^2/m^6].
+    discharge_coefficient : float or None
+        Cd [-] of the orifice, with ``area``.
+    area : float or None
+        Orifice flow area A [m^2], with ``discharge_coefficient``.
+    resistance : float
+        The linearised resistance R_0 [Pa s/m^3] (read-only, derived).
+    """
+
+    resistance: float = field(init=False, default=0.0)
+    laminar_resistance: float = 0.0
+    coefficient: float | None = None
+    discharge_coefficient: float | None = None
+    area: float | None = None
+
+    kind = "orifice"
+
+    def __post_init__(self):
+        _number(self, "laminar_resistance")
+        object.__setattr__(self, "resistance", self.laminar_resistance)
+        _optional(self, ("coefficient", "discharge_coefficient", "area"))
+        given = self.coefficient is not None
+        geometric = (self.discharge_coefficient is not None, self.area is not None)
+        if given and any(geometric):
+            raise ParameterError("OrificeValve.coefficient", self.coefficient,
+                                 "give either the coefficient or the discharge_coefficient "
+                                 "and area, not both")
+        if not given and not all(geometric):
+            missing = "area" if geometric[0] else "discharge_coefficient"
+            raise ParameterError(f"OrificeValve.{missing}", None,
+                                 "missing: an orifice needs its coefficient, or both its "
+                                 "discharge_coefficient and area")
+
+    @property
+    def is_linear(self) -> bool:
+        return False
+
+    def orifice_coefficient(self, density: float) -> float:
+        """K [Pa s^2/m^6]: the given coefficient, or rho / (2 Cd^2 A^2)."""
+        if self.coefficient is not None:
+            return self.coefficient
+        return density / (2 * self.discharge_coefficient ** 2 * self.area ** 2)
 
 
 @dataclass(frozen=True)
@@ -527,29 +630,71 @@ class Pipe:
 class Accumulator:
     """Gas-charged accumulator, linearised about its mean pressure.
 
+    Either the gas volume at the mean pressure is given (``gas_volume``: a
+    linear capacitance in every model), or the precharge (``precharge_pressure``
+    p_0 and ``precharge_volume`` V_0, ``gas_volume`` None): the gas then
+    follows p V^n = p_0 V_0^n, its volume at the static pressure is
+    V_m = V_0 (p_0 / p_m)^(1/n) (:attr:`mean_gas_volume`) and the nonlinear
+    model (:mod:`hisride.nonlinear`) uses the full gas law.
+
     Attributes
     ----------
-    gas_volume : float
-        Gas volume at the mean pressure V_g [m^3].
+    gas_volume : float or None
+        Gas volume at the mean pressure V_g [m^3] (None with a precharge).
     pressure : float
-        Mean (absolute) pressure p_m [Pa].
+        Mean (absolute, static circuit) pressure p_m [Pa].
     polytropic_index : float
         Polytropic index n [-], 1 (isothermal) to about 1.4 (adiabatic).
+    precharge_pressure : float or None
+        Gas precharge pressure p_0 [Pa] (absolute), at most p_m.
+    precharge_volume : float or None
+        Gas volume at the precharge V_0 [m^3] (the shell's gas volume).
     """
 
-    gas_volume: float
+    gas_volume: float | None
     pressure: float
     polytropic_index: float = 1.4
+    precharge_pressure: float | None = None
+    precharge_volume: float | None = None
 
     def __post_init__(self):
-        _number(self, "gas_volume")
+        pre = (self.precharge_pressure is not None, self.precharge_volume is not None)
+        if self.gas_volume is not None or not any(pre):
+            _number(self, "gas_volume")
         _number(self, "pressure")
         _number(self, "polytropic_index")
+        _optional(self, ("precharge_pressure", "precharge_volume"))
+        if any(pre):
+            if self.gas_volume is not None:
+                raise ParameterError("Accumulator.gas_volume", self.gas_volume,
+                                     "give either the gas_volume or the precharge "
+                                     "(precharge_pressure and precharge_volume), not both")
+            if not all(pre):
+                missing = "precharge_volume" if pre[0] else "precharge_pressure"
+                raise ParameterError(f"Accumulator.{missing}", None,
+                                     "missing: a precharge needs its pressure and its volume")
+            if self.precharge_pressure > self.pressure:
+                raise ParameterError("Accumulator.precharge_pressure", self.precharge_pressure,
+                                     f"must be at most the static pressure ({self.pressure:g} Pa)")
+
+    @property
+    def is_precharged(self) -> bool:
+        """True when the gas law is given by a precharge (nonlinear in :mod:`hisride.nonlinear`)."""
+        return self.gas_volume is None
+
+    @property
+    def mean_gas_volume(self) -> float:
+        """Gas volume at the mean pressure V_m [m^3]: ``gas_volume``, or
+        V_0 (p_0 / p_m)^(1/n) from the precharge."""
+        if self.gas_volume is not None:
+            return self.gas_volume
+        return self.precharge_volume * (self.precharge_pressure / self.pressure) \
+            ** (1.0 / self.polytropic_index)
 
     @property
     def capacitance(self) -> float:
-        """Hydraulic capacitance C_a = V_g / (n p_m) [m^3/Pa]."""
-        return self.gas_volume / (self.polytropic_index * self.pressure)
+        """Hydraulic capacitance C_a = V_m / (n p_m) [m^3/Pa]."""
+        return self.mean_gas_volume / (self.polytropic_index * self.pressure)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ import math
 
 from .hydraulics.network import his_stiffness, total_capacitance
 from .modes.equivalents import EQUIVALENTS
-from .params import FIELD_UNITS, Branch, Port, Vehicle
+from .params import FIELD_UNITS, Branch, Port, Valve, Vehicle
 
 __all__ = ["derived", "derived_unit", "parameter_rows", "DERIVED_UNITS", "EQUIVALENTS",
            "missing_equivalents", "with_missing", "non_finite"]
@@ -87,7 +87,8 @@ def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
     def walk(prefix, obj):
         for f in dataclasses.fields(obj):
             val = getattr(obj, f.name)
-            if isinstance(val, Port) or val is None:      # None: an optional field not given
+            # None: an optional field not given; init=False: derived (an orifice's R_0 copy)
+            if isinstance(val, Port) or val is None or not f.init:
                 continue
             if dataclasses.is_dataclass(val):
                 walk(f"{prefix}{f.name}.", val)
@@ -98,7 +99,8 @@ def parameter_rows(v: Vehicle) -> list[tuple[str, str, str]]:
                 for i, item in enumerate(val):
                     item_prefix = f"{prefix}{f.name}[{i}]."
                     if f.name == "elements":
-                        rows.append((f"{item_prefix}type", type(item).__name__.lower(), ""))
+                        kind = "valve" if isinstance(item, Valve) else type(item).__name__.lower()
+                        rows.append((f"{item_prefix}type", kind, ""))
                     walk(item_prefix, item)
             elif isinstance(val, float):
                 rows.append((f"{prefix}{f.name}", f"{val:.6g}", FIELD_UNITS.get(f.name, "")))

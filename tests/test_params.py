@@ -205,6 +205,9 @@ def test_bounds_cover_every_numeric_field_and_the_docstring_table_matches():
     from hisride.car.io import preset
     full = preset("full_car_roll_his")
     full_floats = list(_floats(full.body)) + [x for c in full.corners for x in _floats(c)]
+    # the nonlinear elements' fields (issue 15) from the nonlinear example car
+    from hisride.nonlinear import example_car
+    full_floats += list(_floats(example_car()))
     assert {name for name, _ in _floats(hisride.typical())} | \
         {name for name, _ in full_floats if name in FIELD_BOUNDS} == set(FIELD_BOUNDS)
     table = {}
@@ -445,3 +448,78 @@ def test_safe_names_work_as_python_control_system_and_signal_names():
         assert sys.nstates == 2
     with pytest.raises(hisride.ParameterError):
         safe_name(None)
+
+
+# --- Nonlinear elements (issue 15, item 1) -----------------------------------
+
+from hisride.params import OrificeValve  # noqa: E402
+
+
+def test_nonlinear_car_round_trips_and_linearises_to_the_canonical_car(car, tmp_path):
+    from hisride.nonlinear import example_car
+    nl = example_car()
+    path = hisride.save_vehicle(nl, tmp_path / "nl.toml")
+    text = path.read_text()
+    assert 'kind = "orifice"' in text and "stroke_dependent = true" in text
+    assert "precharge_pressure" in text and "gas_volume" not in text
+    back = hisride.load_vehicle(path)
+    assert back == nl and vehicle_to_toml(back) == text
+    acc = nl.hydraulics.circuits[0].elements[2].accumulator
+    ref = car.hydraulics.circuits[0].elements[2].accumulator
+    assert acc.capacitance == pytest.approx(ref.capacitance, rel=1e-14)
+    assert nl.hydraulics.circuits[0].elements[0].resistance == 1.5e8
+    k = nl.hydraulics.circuits[0].elements[2].elements[0]
+    assert k.orifice_coefficient(870.0) == pytest.approx(1e12, rel=1e-12)
+    # the linear valve is written exactly as before
+    assert vehicle_to_toml(car) == vehicle_to_toml(hisride.load_vehicle(
+        hisride.save_vehicle(car, tmp_path / "c.toml")))
+    assert '{type = "valve", resistance = 150000000.0}' in vehicle_to_toml(car)
+
+
+@pytest.mark.parametrize("build,field", [
+    (lambda: OrificeValve(laminar_resistance=1e8), "OrificeValve.discharge_coefficient"),
+    (lambda: OrificeValve(laminar_resistance=1e8, discharge_coefficient=0.7),
+     "OrificeValve.area"),
+    (lambda: OrificeValve(laminar_resistance=1e8, coefficient=1e12, area=1e-5),
+     "OrificeValve.coefficient"),
+    (lambda: OrificeValve(laminar_resistance=0.0, coefficient=1e12),
+     "OrificeValve.laminar_resistance"),
+    (lambda: OrificeValve(laminar_resistance=1e8, discharge_coefficient=1.5, area=1e-5),
+     "OrificeValve.discharge_coefficient"),
+    (lambda: Accumulator(None, 1.5e6), "Accumulator.gas_volume"),
+    (lambda: Accumulator(8e-4, 1.5e6, 1.4, 9e5, 1e-3), "Accumulator.gas_volume"),
+    (lambda: Accumulator(None, 1.5e6, 1.4, 9e5), "Accumulator.precharge_volume"),
+    (lambda: Accumulator(None, 1.5e6, 1.4, 2e6, 1e-3), "Accumulator.precharge_pressure"),
+    (lambda: Cylinder(0.05, 0.025, 2e-4, 1.5e-4, 1), "Cylinder.stroke_dependent"),
+])
+def test_bad_nonlinear_elements_raise_parameter_error(build, field):
+    with pytest.raises(hisride.ParameterError) as info:
+        build()
+    assert info.value.field == field
+
+
+def _nl_data():
+    from hisride.nonlinear import example_car
+    return tomllib.loads(vehicle_to_toml(example_car()))
+
+
+NL_LEAVES = [(p, v) for p, v in _leaves(_nl_data()) if p[-1] in
+             ("laminar_resistance", "coefficient", "discharge_coefficient", "area",
+              "precharge_pressure", "precharge_volume")]
+
+
+@pytest.mark.parametrize("path,value", [(p, x) for p, v in NL_LEAVES[:6] for x in _outside(p[-1])])
+def test_nonlinear_fields_outside_their_bounds_are_named(path, value):
+    data = _nl_data()
+    _set(data, path, value)
+    with pytest.raises(hisride.ParameterError) as info:
+        vehicle_from_dict(data)
+    assert info.value.field == _dotted(path), str(info.value)
+
+
+def test_unknown_valve_kind_is_named():
+    data = _nl_data()
+    data["hydraulics"]["circuits"][0]["elements"][0]["kind"] = "turbulent"
+    with pytest.raises(hisride.ParameterError) as info:
+        vehicle_from_dict(data)
+    assert info.value.field == "hydraulics.circuits[0].elements[0].kind"

@@ -33,9 +33,9 @@ from importlib import resources
 
 from ..errors import ParameterError
 from ..io import (_array, _build, _check_depth, _element, _fmt, _inline, _join, _section, _table,
-                  hydraulics_tables, parse_toml, read_vehicle_text, vehicle_from_dict,
+                  accumulator_inline, hydraulics_tables, parse_toml, read_vehicle_text, vehicle_from_dict,
                   vehicle_to_toml)
-from ..params import FIELD_UNITS, Accumulator, Branch, Cylinder, Fluid, Vehicle, _check_name
+from ..params import FIELD_UNITS, Branch, Cylinder, Fluid, Vehicle, _check_name
 from .params import (MAX_CORNERS, AntiRollBar, BodyPoint, Car, CarBody, CarCorner,
                      CarHydraulics, Edge, Network, Tap)
 
@@ -207,8 +207,7 @@ def _network_lines(net: Network) -> list:
     if net.taps:
         lines.append("taps = [")
         for t in net.taps:
-            acc = ", ".join(f"{f.name} = {_fmt(getattr(t.branch.accumulator, f.name))}"
-                            for f in dataclasses.fields(Accumulator))
+            acc = accumulator_inline(t.branch.accumulator)
             sub = ", ".join(_inline(x) for x in t.branch.elements)
             lines.append(f"  {{node = {_fmt(t.node)}, accumulator = {{{acc}}}, "
                          f"elements = [{sub}]}},")

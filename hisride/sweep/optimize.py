@@ -262,7 +262,7 @@ MARKER = ".hisride-optimize"
 _FILES = ("pareto.parquet", "pareto.png", "spec.toml", "meta.json", MARKER)
 
 
-def _check_out(out) -> "Path":
+def _check_out(out):
     """``out`` new, empty or a previous optimisation's (only its files); refused
     and untouched otherwise."""
     import os

@@ -1,0 +1,149 @@
+"""Road inputs for the nonlinear model: u(t) = [xi_l, xi_r, xidot_l, xidot_r].
+
+Every input gives consistent heights and rates (xidot = d xi / dt exactly),
+so the road's work on the tyres is the work of the heights the tyres see,
+and lists its ``breakpoints`` (times where the rate jumps) for the solver to
+stop at.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["RoadInput", "SineInput", "ProfileInput", "Bump", "Sum", "random_road"]
+
+
+def _finite(name, value, positive=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(value) or (positive and value <= 0):
+        raise ParameterError(name, value, "must be a finite number" + (" > 0" if positive else ""))
+    return float(value)
+
+
+def _tracks(tracks):
+    w = np.asarray(tracks, dtype=float)
+    if w.shape != (2,) or not np.all(np.isfinite(w)):
+        raise ParameterError("tracks", tracks, "must be two finite weights (left, right), "
+                             "e.g. (1, 1) both wheels, (1, 0) the left one, (1, -1) anti-phase")
+    return w
+
+
+class RoadInput:
+    """Base class: ``u(t)`` -> ndarray (4,) [m, m, m/s, m/s]."""
+
+    breakpoints: tuple = ()
+
+    def __call__(self, t: float) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __add__(self, other):
+        return Sum(self, other)
+
+    def many(self, t) -> np.ndarray:
+        """u at each time of ``t``: shape (4, n)."""
+        return np.column_stack([self(float(s)) for s in np.atleast_1d(t)])
+
+
+class SineInput(RoadInput):
+    """A sine dwell xi = amplitude * tracks * sin(2 pi f t + phase) [m]."""
+
+    def __init__(self, amplitude: float, freq_hz: float, tracks=(1.0, 1.0), phase: float = 0.0):
+        self.amplitude = _finite("amplitude", amplitude)
+        self.freq_hz = _finite("freq_hz", freq_hz, positive=True)
+        self.tracks = _tracks(tracks)
+        self.phase = _finite("phase", phase)
+
+    def __call__(self, t):
+        w = 2 * math.pi * self.freq_hz
+        arg = w * t + self.phase
+        a = self.amplitude * self.tracks
+        return np.concatenate([a * math.sin(arg), a * w * math.cos(arg)])
+
+    def many(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        w = 2 * math.pi * self.freq_hz
+        arg = w * t + self.phase
+        a = self.amplitude * self.tracks[:, None]
+        return np.vstack([a * np.sin(arg), a * w * np.cos(arg)])
+
+
+class ProfileInput(RoadInput):
+    """Sampled two-track heights xi (2, n) at times t (n,), as a cubic spline
+    (rates its exact derivative); zero before t[0], held after t[-1]."""
+
+    def __init__(self, t, xi):
+        from scipy.interpolate import CubicSpline
+        t = np.asarray(t, dtype=float)
+        xi = np.asarray(xi, dtype=float)
+        if t.ndim != 1 or t.size < 4 or xi.shape != (2, t.size) or \
+                not np.all(np.isfinite(xi)) or not np.all(np.diff(t) > 0):
+            raise ParameterError("profile", xi.shape, "must be heights (2, n), n >= 4, at "
+                                 "increasing times (n,)")
+        self.t = t
+        self.spline = CubicSpline(t, xi, axis=1)
+        self.rate = self.spline.derivative()
+
+    def __call__(self, t):
+        t = min(max(t, self.t[0]), self.t[-1])
+        return np.concatenate([self.spline(t), self.rate(t)])
+
+    def many(self, t):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t[0], self.t[-1])
+        return np.vstack([self.spline(t), self.rate(t)])
+
+
+class Bump(RoadInput):
+    """A half-sine bump (``height`` > 0) or pothole (< 0) of ``length`` [m],
+    met at ``speed`` [m/s] from time ``start`` [s] by the tracks weighted by
+    ``tracks`` ((1, 1) both wheels, (1, 0) the left one)."""
+
+    def __init__(self, height: float, length: float, speed: float, start: float = 0.0,
+                 tracks=(1.0, 1.0)):
+        self.height = _finite("height", height)
+        self.length = _finite("length", length, positive=True)
+        self.speed = _finite("speed", speed, positive=True)
+        self.start = _finite("start", start)
+        self.tracks = _tracks(tracks)
+        self.end = self.start + self.length / self.speed
+        self.breakpoints = (self.start, self.end)
+
+    def __call__(self, t):
+        if t <= self.start or t >= self.end:
+            return np.zeros(4)
+        k = math.pi * self.speed / self.length
+        arg = k * (t - self.start)
+        a = self.height * self.tracks
+        return np.concatenate([a * math.sin(arg), a * k * math.cos(arg)])
+
+
+class Sum(RoadInput):
+    """The sum of road inputs."""
+
+    def __init__(self, *parts):
+        for p in parts:
+            if not isinstance(p, RoadInput):
+                raise ParameterError("input", p, "must be a RoadInput")
+        self.parts = parts
+        self.breakpoints = tuple(sorted({b for p in parts for b in p.breakpoints}))
+
+    def __call__(self, t):
+        return sum(p(t) for p in self.parts)
+
+    def many(self, t):
+        return sum(p.many(t) for p in self.parts)
+
+
+def random_road(v, road, speed: float, duration: float, rng: np.random.Generator,
+                fs: float = 1000.0, f_max: float | None = 20.0) -> ProfileInput:
+    """The seeded two-track road of :func:`hisride.simulate` (:func:`hisride.road.profiles`:
+    same ``rng`` draws), as a spline input over [0, duration]."""
+    from ..road import profiles
+    t, xi, _ = profiles(road, v.body.track_width, speed, duration, fs, rng, f_max)
+    # close the period so the spline covers [0, duration]
+    t = np.append(t, duration)
+    xi = np.hstack([xi, xi[:, :1]])
+    return ProfileInput(t, xi)

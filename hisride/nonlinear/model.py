@@ -1,0 +1,602 @@
+"""The half-car with its nonlinear hydraulic elements, as an ODE x' = f(x, u).
+
+The same mechanics (:func:`hisride.mechanics.mechanical_block`, linear) and
+the same lumped network as the LTI model (:func:`hisride.hydraulics.rational.circuit_network`:
+node capacitances, valves between nodes, pipes as the modal R-L banks, which
+stay linear), with three laws in place of their linearisations:
+
+* an orifice valve (:class:`~hisride.params.OrificeValve`): Delta p = R_0 Q +
+  K Q |Q|, i.e. Q = 2 Delta p / (R_0 + sqrt(R_0^2 + 4 K |Delta p|)); valves in
+  series add their R_0 and K (they carry one flow);
+* a precharged accumulator: p V^n = p_0 V_0^n, gas volume V = V_m - nu with
+  nu the fluid volume taken in; gas energy (P V - p_m V_m) / (n - 1) - p_m nu;
+* a stroke-dependent chamber (``Cylinder.stroke_dependent``): volume
+  V(e) = V_0 + a e (a = +A_p lower, -A_a upper) and squeeze volume
+  delta = p V(e) / beta, stored energy V p^2 / (2 beta).  This is mass
+  conservation with the linearised equation of state rho = rho_0 (1 + p / beta)
+  and flows counted at rho_0; the force on the piston consistent with the
+  stored energy is a (p + p^2 / (2 beta)) (the correction is of the order p /
+  beta ~ 1e-4 of the force, the order of the equation of state's own error),
+  which makes the model conserve energy exactly.
+
+Every pressure is the dynamic part about the static one.  Each node n holds
+the squeeze volume delta_n(p_n, e) = C_n p_n + sum_chambers p V_c(e) / beta +
+sum_gas nu_g(p_n); a closed circuit conserves sum_n delta_n + a^T e = 0, which
+gives the pressure of the node the LTI model eliminates (the same one) from
+the others.  States are those of :func:`hisride.lti` in the same order and
+units (mechanical states, node pressures in MPa, branch flows in 1e-4 m^3/s),
+so with every element linear f(x, u) = A x + B u of the LTI model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..hydraulics.rational import (FLOW_UNIT, PRESSURE_UNIT, check_orders, circuit_network,
+                                   pipe_branches)
+from ..hydraulics.network import port_areas
+from ..mechanics import MECH_OUTPUTS, mechanical_block
+from ..params import Accumulator, Branch, OrificeValve, Pipe, Valve, Vehicle
+from ..vehicle import check_vehicle
+
+__all__ = ["NonlinearModel", "example_car", "ROAD_INPUTS"]
+
+ROAD_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r")
+_SIDE = {"left": 0, "right": 1}
+
+
+def example_car(v: Vehicle | None = None, coefficient: float = 1e12,
+                precharge_ratio: float = 0.6) -> Vehicle:
+    """A car with every nonlinear element, linearising to ``v`` (default :func:`hisride.typical`).
+
+    The circuits' valves become orifices (R_0 = the linear resistance, K =
+    ``coefficient`` [Pa s^2/m^6]); the branch valves orifices given by Cd 0.7
+    and the area giving the same K; the accumulators precharged at
+    ``precharge_ratio`` p_m with the precharge volume that gives the same mean
+    gas volume; both cylinders stroke-dependent.  Its linear models equal
+    those of ``v`` (up to rounding in V_m).
+    """
+    from .. import typical
+    v = typical() if v is None else v
+    h = v.hydraulics
+    if h is None:
+        raise ParameterError("v", v.name, "must be an HIS car")
+    rho, cd = h.fluid.density, 0.7
+    area = math.sqrt(rho / (2 * cd ** 2 * coefficient))
+
+    def valve(e, branch):
+        if not isinstance(e, Valve) or isinstance(e, OrificeValve):
+            return e
+        if branch:
+            return OrificeValve(laminar_resistance=e.resistance, discharge_coefficient=cd,
+                                area=area)
+        return OrificeValve(laminar_resistance=e.resistance, coefficient=coefficient)
+
+    def element(e):
+        if isinstance(e, Branch):
+            a = e.accumulator
+            if not a.is_precharged:
+                p0 = precharge_ratio * a.pressure
+                v0 = a.gas_volume * (a.pressure / p0) ** (1 / a.polytropic_index)
+                a = Accumulator(None, a.pressure, a.polytropic_index, p0, v0)
+            return Branch(a, tuple(valve(x, True) for x in e.elements))
+        return valve(e, False)
+
+    h = h.map_elements(element)
+    h = replace(h, cylinder_left=replace(h.cylinder_left, stroke_dependent=True),
+                cylinder_right=replace(h.cylinder_right, stroke_dependent=True))
+    return replace(v, name=v.name[:54] + "-nonlinear", hydraulics=h)
+
+
+@dataclass
+class _Circuit:
+    """The arrays of one circuit (physical units)."""
+    nd: int                 # dynamic nodes
+    k: int                  # eliminated node (index among dynamic nodes)
+    keep: np.ndarray        # dynamic nodes kept as states
+    cap: np.ndarray         # (nd,) linear capacitance per dynamic node
+    ports: list             # [(dyn node, signed area, side, stroke)]
+    gas: list               # [(dyn node, V_m, p_m, n)]
+    res: list               # [(node_i, node_j, R0, K)] in full-node numbering
+    banks: np.ndarray       # (nb, 4): i, j, L, R
+    alg: np.ndarray         # full-node indices of the algebraic nodes
+    dyn: np.ndarray         # full-node indices of the dynamic nodes
+    x_d: np.ndarray         # p_alg = x_d p_dyn + x_q q
+    x_q: np.ndarray
+    nstates: int
+
+
+class NonlinearModel:
+    """The nonlinear half-car: right-hand side, analytic Jacobian, energy.
+
+    Parameters
+    ----------
+    v : Vehicle
+        An HIS car (a conventional car is linear: use :func:`hisride.lti`).
+    branches, segments, orders
+        Pipe model order as in :func:`hisride.statespace.assemble`; all None
+        (default): the order :func:`hisride.lti` chooses (:func:`hisride.order.lti_order`).
+    band_hz : (float, float)
+        Band of the automatic order.
+
+    Attributes
+    ----------
+    state_labels, input_labels : list of str
+        As :func:`hisride.lti` (inputs ``xi_l, xi_r, xidot_l, xidot_r``).
+    nstates : int
+    """
+
+    def __init__(self, v: Vehicle, branches=None, segments=None, orders=None,
+                 band_hz=(0.0, 20.0)):
+        from ..statespace import _check_order
+        v = check_vehicle(v)
+        if v.hydraulics is None:
+            raise ParameterError("v", v.name, "must be an HIS car (a conventional car is "
+                                 "linear: use hisride.lti)")
+        if branches is None and segments is None and orders is None:
+            from ..order import lti_order
+            chosen = lti_order(v, band_hz)
+            branches, segments, orders = chosen.branches, chosen.segments, chosen.orders
+        else:
+            from ..hydraulics.rational import DEFAULT_BRANCHES, DEFAULT_SEGMENTS
+            branches, segments = _check_order(DEFAULT_BRANCHES if branches is None else branches,
+                                              DEFAULT_SEGMENTS if segments is None else segments)
+        self.vehicle, self.order = v, (branches, segments, orders)
+        hyd = v.hydraulics
+        self.beta = hyd.fluid.bulk_modulus
+        orders = check_orders(hyd, orders)
+        mech = mechanical_block(v)
+        self.am, self.bm = np.asarray(mech.A), np.asarray(mech.B)
+        self.cm, self.dm = np.asarray(mech.C), np.asarray(mech.D)
+        ix = {n: i for i, n in enumerate(MECH_OUTPUTS)}
+        self.rows_e = [ix["e_l"], ix["e_r"]]
+        self.rows_ed = [ix["edot_l"], ix["edot_r"]]
+        self.circuits = [self._circuit(c, ci, hyd, branches, segments, orders)
+                         for ci, c in enumerate(hyd.circuits)]
+        self.nm = self.am.shape[0]
+        self.nstates = self.nm + sum(c.nstates for c in self.circuits)
+        units = [np.ones(self.nm)]
+        for c in self.circuits:
+            units += [np.full(c.nd - 1, PRESSURE_UNIT), np.full(len(c.banks), FLOW_UNIT)]
+        self.units = np.concatenate(units)
+        self.state_labels = ["mech_" + s for s in mech.state_labels] + [
+            f"his_{c.name}_{kind}{i}" for c, cc in zip(hyd.circuits, self.circuits)
+            for kind, idx in (("p", cc.keep), ("q", range(len(cc.banks)))) for i in idx]
+        self.input_labels = list(ROAD_INPUTS)
+        self.mech_outputs = list(MECH_OUTPUTS)
+        self.linear = all(not r[3] for c in self.circuits for r in c.res) and \
+            not any(c.gas for c in self.circuits) and \
+            not any(p[3] for c in self.circuits for p in c.ports)
+
+    # ------------------------------------------------------------------ layout
+    def _circuit(self, circuit, ci, hyd, branches, segments, orders) -> _Circuit:
+        net = circuit_network(circuit, hyd, branches, segments, orders)
+        caps = np.array(net.caps, dtype=float)
+        dyn = np.where(caps > 0)[0]
+        alg = np.where(caps == 0)[0]
+        pos = {int(n): i for i, n in enumerate(dyn)}
+        beta = self.beta
+        # The nonlinear data of the nodes and resistors, walked in the order of Network.walk.
+        laws, gas_at = _walk_laws(circuit, hyd, branches, segments, orders, net)
+        cap = caps[dyn].copy()
+        ports = []
+        areas = port_areas(circuit, hyd)
+        for node, a, port in zip(net.ports, areas, circuit.ports):
+            cyl = hyd.cylinder(port.side)
+            stroke = cyl.stroke_dependent
+            if stroke:
+                cap[pos[node]] -= cyl.volume(port.chamber) / beta
+            ports.append((pos[node], float(a), _SIDE[port.side], stroke,
+                          cyl.volume(port.chamber)))
+        gas = []
+        for node, acc in gas_at:
+            if acc.is_precharged:
+                cap[pos[node]] -= acc.capacitance
+                gas.append((pos[node], acc.mean_gas_volume, acc.pressure, acc.polytropic_index))
+        if np.any(cap < -1e-12 * caps[dyn]):  # pragma: no cover - a bookkeeping error
+            raise AssertionError("negative linear capacitance")
+        cap = np.maximum(cap, 0.0)
+        res = []
+        for (i, j, r), law in zip(net.resistors, laws):
+            r0, kq = law
+            if not math.isclose(r0, r, rel_tol=1e-12):  # pragma: no cover
+                raise AssertionError("resistor walk differs from the network")
+            res.append((i, j, r, kq))
+        for i, j, r, kq in res:
+            if kq and (i in alg or j in alg):
+                raise ParameterError(f"hydraulics.circuits[{ci}]", circuit.name,
+                                     "an orifice valve next to a junction without capacitance "
+                                     "(a valve directly before a branch) is not supported by "
+                                     "the nonlinear model yet")
+        banks = np.array(net.banks, dtype=float).reshape(-1, 4)
+        n, nb = caps.size, len(banks)
+        g = np.zeros((n, n))
+        for i, j, r, _ in res:
+            g[i, i] += 1 / r
+            g[j, j] += 1 / r
+            g[i, j] -= 1 / r
+            g[j, i] -= 1 / r
+        inc = np.zeros((n, nb))
+        for b, (i, j, _, _) in enumerate(banks):
+            inc[int(i), b], inc[int(j), b] = 1.0, -1.0
+        if alg.size:
+            gaa = g[np.ix_(alg, alg)]
+            x_d = -np.linalg.solve(gaa, g[np.ix_(alg, dyn)])
+            x_q = -np.linalg.solve(gaa, inc[alg])
+        else:
+            x_d, x_q = np.zeros((0, dyn.size)), np.zeros((0, nb))
+        k = int(np.argmax(caps[dyn]))
+        keep = np.array([i for i in range(dyn.size) if i != k], dtype=int)
+        c = _Circuit(dyn.size, k, keep, cap, ports, gas, res, banks, alg, dyn, x_d, x_q,
+                     dyn.size - 1 + nb)
+        # the per-call matrices
+        c.full_of_dyn = np.zeros((n, dyn.size))
+        c.full_of_dyn[dyn, np.arange(dyn.size)] = 1.0
+        c.full_of_dyn[alg] = x_d
+        c.full_of_q = np.zeros((n, nb))
+        c.full_of_q[alg] = x_q
+        c.inc_dyn = inc[dyn]                      # bank flow i -> j: -1 at j ... (+1 at i)
+        ri = np.array([r[0] for r in res], dtype=int)
+        rj = np.array([r[1] for r in res], dtype=int)
+        c.res_inc = np.zeros((n, len(res)))
+        c.res_inc[ri, np.arange(len(res))] = 1.0
+        c.res_inc[rj, np.arange(len(res))] -= 1.0
+        c.res_inc_dyn = c.res_inc[dyn]
+        c.r0 = np.array([r[2] for r in res])
+        c.kq = np.array([r[3] for r in res])
+        c.bank_i = banks[:, 0].astype(int)
+        c.bank_j = banks[:, 1].astype(int)
+        c.bank_l, c.bank_r = banks[:, 2], banks[:, 3]
+        c.dp_of_full = (c.res_inc.T)              # Delta p of each resistor from node pressures
+        c.bank_dp = inc.T                         # Delta p over each bank
+        return c
+
+    # --------------------------------------------------------------- pressures
+    def _node_volumes(self, c, p, e):
+        """delta_n, d delta/dp, d2 delta/dp2, d delta/de (2,) per dynamic node."""
+        beta = self.beta
+        delta = c.cap * p
+        ddp = c.cap.copy()
+        d2 = np.zeros_like(p)
+        dde = np.zeros((c.nd, 2))
+        for node, a, side, stroke, v0 in c.ports:
+            if stroke:
+                vol = v0 + a * e[side]
+                delta[node] += p[node] * vol / beta
+                ddp[node] += vol / beta
+                dde[node, side] += a * p[node] / beta
+        for node, vm, pm, n in c.gas:
+            vg, dv, d2v = _gas_volume(p[node], vm, pm, n)
+            delta[node] += vm - vg
+            ddp[node] += dv
+            d2[node] += d2v
+        return delta, ddp, d2, dde
+
+    def _eliminated(self, c, p, e):
+        """Solve the conservation law for p_k (in place); returns the derivatives."""
+        areas = np.zeros(2)
+        for node, a, side, stroke, v0 in c.ports:
+            areas[side] += a
+        k = c.k
+        delta, ddp, d2, dde = self._node_volumes(c, p, e)
+        target = -(delta.sum() - delta[k]) - areas @ e
+        # Newton on delta_k(p_k) = target: one exact step when node k is linear in p_k
+        nonlinear = any(g[0] == k for g in c.gas)
+        for _ in range(60 if nonlinear else 1):
+            step = (delta[k] - target) / ddp[k]
+            p[k] -= step
+            delta, ddp, d2, dde = self._node_volumes(c, p, e)
+            if abs(step) <= 1e-13 * (abs(p[k]) + 1e-3):
+                break
+        return ddp, d2, dde, areas
+
+    # ------------------------------------------------------------------- rhs
+    def rhs(self, t, x, u, jac=False):
+        """f(x, u) (and its Jacobians df/dx, df/du with ``jac``).
+
+        ``u`` = [xi_l, xi_r, xidot_l, xidot_r] [m, m/s]; ``x`` in the units of
+        :attr:`state_labels` (those of :func:`hisride.lti`).
+        """
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        nm = self.nm
+        xm = x[:nm]
+        y = self.cm @ xm + self.dm[:, :4] @ u
+        e, ed = y[self.rows_e], y[self.rows_ed]
+        force = np.zeros(2)
+        out = np.empty_like(x)
+        if jac:
+            jx = np.zeros((x.size, x.size))
+            ju = np.zeros((x.size, 4))
+            dF_dx = np.zeros((2, x.size))
+            de_dxm = self.cm[self.rows_e]
+            ded_dxm = self.cm[self.rows_ed]
+            ded_du = self.dm[self.rows_ed][:, :4]
+            de_du = self.dm[self.rows_e][:, :4]
+        at = nm
+        for c in self.circuits:
+            ns = c.nstates
+            z = x[at:at + ns] * self.units[at:at + ns]
+            p = np.zeros(c.nd)
+            p[c.keep] = z[:c.nd - 1]
+            q = z[c.nd - 1:]
+            ddp, d2, dde, areas = self._eliminated(c, p, e)
+            full = c.full_of_dyn @ p + c.full_of_q @ q
+            dpr = c.dp_of_full @ full
+            qr, dq = _orifice(dpr, c.r0, c.kq)
+            inflow = -(c.res_inc_dyn @ qr) - c.inc_dyn @ q
+            src = np.zeros(c.nd)
+            for node, a, side, stroke, v0 in c.ports:
+                src[node] -= a * ed[side]
+            numer = inflow + src - dde @ ed
+            pdot = numer / ddp
+            qdot = (c.bank_dp @ full - c.bank_r * q) / c.bank_l
+            out[at:at + c.nd - 1] = pdot[c.keep] / self.units[at:at + c.nd - 1]
+            out[at + c.nd - 1:at + ns] = qdot / self.units[at + c.nd - 1:at + ns]
+            for node, a, side, stroke, v0 in c.ports:
+                pk = p[node]
+                force[side] += a * (pk + (pk * pk / (2 * self.beta) if stroke else 0.0))
+            if jac:
+                sl = slice(at, at + ns)
+                # p (dyn) as a function of the states z and of e
+                dp_dz = np.zeros((c.nd, ns))
+                dp_dz[c.keep, np.arange(c.nd - 1)] = 1.0
+                dp_dz[c.k, :c.nd - 1] = -ddp[c.keep] / ddp[c.k]
+                dp_de = np.zeros((c.nd, 2))
+                dp_de[c.k] = -(dde.sum(axis=0) + areas) / ddp[c.k]
+                dq_dz = np.zeros((len(q), ns))
+                dq_dz[:, c.nd - 1:] = np.eye(len(q))
+                dfull_dz = c.full_of_dyn @ dp_dz + c.full_of_q @ dq_dz
+                dfull_de = c.full_of_dyn @ dp_de
+                dqr = dq[:, None] * c.dp_of_full
+                dinflow_dz = -(c.res_inc_dyn @ (dqr @ dfull_dz)) - c.inc_dyn @ dq_dz
+                dinflow_de = -(c.res_inc_dyn @ (dqr @ dfull_de))
+                # d dde/dp (stroke chambers) and d ddp/de
+                ddde_dp = np.zeros((c.nd, 2))
+                dddp_de = np.zeros((c.nd, 2))
+                for node, a, side, stroke, v0 in c.ports:
+                    if stroke:
+                        ddde_dp[node, side] += a / self.beta
+                        dddp_de[node, side] += a / self.beta
+                # numer = inflow + src - dde ed ; pdot = numer / ddp
+                dnum_dz = dinflow_dz - (ddde_dp @ ed)[:, None] * dp_dz
+                dnum_de = dinflow_de - (ddde_dp @ ed)[:, None] * dp_de
+                dnum_ded = -dde.copy()
+                for node, a, side, stroke, v0 in c.ports:
+                    dnum_ded[node, side] -= a
+                dden_dz = d2[:, None] * dp_dz
+                dden_de = d2[:, None] * dp_de + dddp_de
+                dpdot_dz = dnum_dz / ddp[:, None] - (numer / ddp ** 2)[:, None] * dden_dz
+                dpdot_de = dnum_de / ddp[:, None] - (numer / ddp ** 2)[:, None] * dden_de
+                dpdot_ded = dnum_ded / ddp[:, None]
+                dqdot_dz = (c.bank_dp @ dfull_dz - c.bank_r[:, None] * dq_dz) / c.bank_l[:, None]
+                dqdot_de = (c.bank_dp @ dfull_de) / c.bank_l[:, None]
+                dz_dz = np.vstack([dpdot_dz[c.keep], dqdot_dz])
+                dz_de = np.vstack([dpdot_de[c.keep], dqdot_de])
+                dz_ded = np.vstack([dpdot_ded[c.keep], np.zeros((len(q), 2))])
+                scale = self.units[sl]
+                jx[sl, sl] = dz_dz * scale[None, :] / scale[:, None]
+                jx[sl, :nm] = (dz_de @ de_dxm + dz_ded @ ded_dxm) / scale[:, None]
+                ju[sl] = (dz_de @ de_du + dz_ded @ ded_du) / scale[:, None]
+                # forces
+                dfp = np.zeros((2, c.nd))
+                for node, a, side, stroke, v0 in c.ports:
+                    dfp[side, node] += a * (1 + (p[node] / self.beta if stroke else 0.0))
+                dF_dx[:, sl] += (dfp @ dp_dz) * scale[None, :]
+                dF_e = dfp @ dp_de
+                dF_dx[:, :nm] += dF_e @ de_dxm
+                ju[:nm] += self.bm[:, 4:6] @ (dF_e @ de_du)
+            at += ns
+        out[:nm] = self.am @ xm + self.bm[:, :4] @ u + self.bm[:, 4:6] @ force
+        if jac:
+            jx[:nm] += self.bm[:, 4:6] @ dF_dx
+            jx[:nm, :nm] += self.am
+            ju[:nm] += self.bm[:, :4]
+            return out, jx, ju
+        return out
+
+    def jacobian(self, t, x, u):
+        """df/dx at (x, u)."""
+        return self.rhs(t, x, u, jac=True)[1]
+
+    # ------------------------------------------------------------- energy
+    def power(self, x, u):
+        """(P_in, P_dissipated, E_stored) [W, W, J] at (x, u).
+
+        P_in is the road's power on the tyres (tyre force times road
+        velocity); the dissipation sums the tyre and strut dampers, the valves
+        (Delta p Q) and the pipe branches (R q^2); the stored energy the
+        kinetic, the springs', the tyres', the fluid inertia, the node
+        compressibility (incl. stroke chambers) and the gas.
+        """
+        v = self.vehicle
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        nm = self.nm
+        y = self.cm @ x[:nm] + self.dm[:, :4] @ u
+        ix = {n: i for i, n in enumerate(MECH_OUTPUTS)}
+        yw = y[[ix["y_wl"], ix["y_wr"]]]
+        ywd = y[[ix["ydot_wl"], ix["ydot_wr"]]]
+        e, ed = y[self.rows_e], y[self.rows_ed]
+        corners = (v.left, v.right)
+        kt = np.array([c.tyre_stiffness for c in corners])
+        ct = np.array([c.tyre_damping for c in corners])
+        ks = np.array([c.spring_stiffness for c in corners])
+        cs = np.array([c.damper for c in corners])
+        mu = np.array([c.unsprung_mass for c in corners])
+        xi, xid = u[:2], u[2:]
+        ft = kt * (xi - yw) + ct * (xid - ywd)
+        p_in = float(ft @ xid)
+        diss = float(ct @ (xid - ywd) ** 2 + cs @ ed ** 2)
+        stored = 0.5 * float(kt @ (xi - yw) ** 2 + ks @ e ** 2 + mu @ ywd ** 2)
+        stored += 0.5 * (v.body.mass * y[ix["ydot"]] ** 2
+                         + v.body.roll_inertia * y[ix["thetadot"]] ** 2)
+        at = nm
+        for c in self.circuits:
+            ns = c.nstates
+            z = x[at:at + ns] * self.units[at:at + ns]
+            p = np.zeros(c.nd)
+            p[c.keep] = z[:c.nd - 1]
+            q = z[c.nd - 1:]
+            self._eliminated(c, p, e)
+            full = c.full_of_dyn @ p + c.full_of_q @ q
+            dpr = c.dp_of_full @ full
+            qr, _ = _orifice(dpr, c.r0, c.kq)
+            diss += float(dpr @ qr + c.bank_r @ q ** 2)
+            stored += 0.5 * float(c.bank_l @ q ** 2) + 0.5 * float(c.cap @ p ** 2)
+            for node, a, side, stroke, v0 in c.ports:
+                if stroke:
+                    stored += 0.5 * (v0 + a * e[side]) * p[node] ** 2 / self.beta
+            for node, vm, pm, n in c.gas:
+                stored += _gas_energy(p[node], vm, pm, n)
+            at += ns
+        return p_in, diss, stored
+
+    def outputs(self, x, u):
+        """The mechanical outputs (:data:`hisride.mechanics.MECH_OUTPUTS`) at (x, u)."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        force = self._forces(x, u)
+        full_u = np.concatenate([u, force, np.zeros(2)])
+        return self.cm @ x[:self.nm] + self.dm @ full_u
+
+    def _forces(self, x, u):
+        y = self.cm @ x[:self.nm] + self.dm[:, :4] @ u
+        e = y[self.rows_e]
+        force = np.zeros(2)
+        at = self.nm
+        for c in self.circuits:
+            ns = c.nstates
+            z = x[at:at + ns] * self.units[at:at + ns]
+            p = np.zeros(c.nd)
+            p[c.keep] = z[:c.nd - 1]
+            self._eliminated(c, p, e)
+            for node, a, side, stroke, v0 in c.ports:
+                force[side] += a * (p[node] + (p[node] ** 2 / (2 * self.beta) if stroke else 0.0))
+            at += ns
+        return force
+
+    def port_pressures(self, x, u):
+        """{``p_<side>_<chamber>``: dynamic chamber pressure [Pa]} at (x, u)."""
+        y = self.cm @ x[:self.nm] + self.dm[:, :4] @ u
+        e = y[self.rows_e]
+        out = {}
+        at = self.nm
+        for circuit, c in zip(self.vehicle.hydraulics.circuits, self.circuits):
+            ns = c.nstates
+            z = x[at:at + ns] * self.units[at:at + ns]
+            p = np.zeros(c.nd)
+            p[c.keep] = z[:c.nd - 1]
+            self._eliminated(c, p, e)
+            for port, (node, *_rest) in zip(circuit.ports, c.ports):
+                out[f"p_{port.side}_{port.chamber}"] = float(p[node])
+            at += ns
+        return out
+
+    def nlsys(self, name: str | None = None):
+        """The model as a python-control ``nlsys`` (states, inputs and outputs named).
+
+        Outputs: :data:`hisride.mechanics.MECH_OUTPUTS`.
+        """
+        import control
+        from ..params import safe_name
+        return control.nlsys(
+            lambda t, x, u, params: self.rhs(t, x, u),
+            lambda t, x, u, params: self.outputs(x, u),
+            inputs=self.input_labels, outputs=self.mech_outputs, states=self.state_labels,
+            name=safe_name(name or self.vehicle.name))
+
+
+def _orifice(dp, r0, k):
+    """Flow through each resistor and dQ/d(Delta p): R_0 Q + K Q |Q| = Delta p."""
+    root = np.sqrt(r0 * r0 + 4 * k * np.abs(dp))
+    q = 2 * dp / (r0 + root)
+    return q, 1.0 / root      # dQ/dDp = 1 / (R_0 + 2 K |Q|) = 1 / root
+
+
+def _gas_volume(p, vm, pm, n):
+    """Gas volume V, d(nu)/dp = -dV/dp and its derivative, at dynamic pressure p."""
+    big = pm + p
+    if big <= 0:
+        raise FloatingPointError("gas pressure below zero")
+    vg = vm * (pm / big) ** (1.0 / n)
+    dnu = vg / (n * big)
+    d2nu = -dnu * (1.0 + 1.0 / n) / big
+    return vg, dnu, d2nu
+
+
+def _gas_energy(p, vm, pm, n):
+    """Gas energy about the mean: int (P - p_m) d nu [J]."""
+    big = pm + p
+    vg = vm * (pm / big) ** (1.0 / n)
+    nu = vm - vg
+    if n == 1.0:
+        return pm * vm * math.log(vm / vg) - pm * nu
+    return (big * vg - pm * vm) / (n - 1) - pm * nu
+
+
+def _walk_laws(circuit, hyd, branches, segments, orders, net):
+    """The (R0, K) of each resistor of ``net`` and the (dyn node, Accumulator)
+    of each accumulator, in the order :meth:`Network.walk` lays them."""
+    from ..hydraulics.rational import Network, _circuit_index, _circuit_path, _order_of
+    fluid = hyd.fluid
+    laws, gas = [], []
+
+    class Walker(Network):
+        def attach(self, node, pending, cap, acc=None):
+            if pending[0] == 0:
+                self.caps[node] += cap
+                out = node
+            else:
+                out = self.node(cap)
+                self.resistors.append((node, out, pending[0]))
+                laws.append(pending)
+            if acc is not None:
+                gas.append((out, acc))
+            return out
+
+        def walk(self, elements, node, path=""):
+            pending = (0.0, 0.0)
+            beta = fluid.bulk_modulus
+            for i, e in enumerate(elements):
+                here = f"{path}.elements[{i}]"
+                if isinstance(e, Valve):
+                    kq = e.orifice_coefficient(fluid.density) if isinstance(e, OrificeValve) \
+                        else 0.0
+                    pending = (pending[0] + e.resistance, pending[1] + kq)
+                elif isinstance(e, Pipe):
+                    nbr, nseg = _order_of(here, branches, segments, orders)
+                    ell = e.length / nseg
+                    half = e.area * ell / beta / 2
+                    inert, res = pipe_branches(e, fluid, nbr)
+                    node = self.attach(node, pending, half)
+                    pending = (0.0, 0.0)
+                    for k in range(nseg):
+                        nxt = self.node(half if k == nseg - 1 else 2 * half)
+                        for lk, rk in zip(inert, res):
+                            self.banks.append((node, nxt, lk * ell, rk * ell))
+                        node = nxt
+                elif isinstance(e, Branch):
+                    junction = node if pending[0] == 0 else self.attach(node, pending, 0.0)
+                    pending = (0.0, 0.0)
+                    end, tail = self.walk(e.elements, junction, here)
+                    self.attach(end, tail, e.accumulator.capacitance, e.accumulator)
+                    node = junction
+            return node, pending
+
+    from ..hydraulics.network import chamber_capacitance
+    cch = chamber_capacitance(circuit, hyd)
+    w = Walker([], [], [], [])
+    start = w.node(float(cch[0]))
+    path = _circuit_path(_circuit_index(circuit, hyd)) if orders else ""
+    end, pending = w.walk(circuit.elements, start, path)
+    w.attach(end, pending, float(cch[1]))
+    if w.caps != net.caps or w.banks != net.banks or \
+            [r[:2] for r in w.resistors] != [r[:2] for r in net.resistors]:  # pragma: no cover
+        raise AssertionError("the nonlinear walk differs from the LTI network")
+    dyn = {int(n): i for i, n in enumerate(np.where(np.array(net.caps) > 0)[0])}
+    return laws, [(dyn[n], a) for n, a in gas]
