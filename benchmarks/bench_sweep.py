@@ -1,0 +1,167 @@
+"""Benchmark: the batched ride table of many designs (issue 13, item 1).
+
+Designs/s of :func:`hisride.sweep.batch.evaluate` on ONE core (BLAS pinned to
+one thread) for the half-car ride table (4 indices x 2 speeds, 0-20 Hz) of
+``typical`` designs sampled in a box:
+
+* ``a``: valves (both cylinder valves and the accumulator valve), accumulator
+  gas volume, springs and body mass vary (goal >= 50,000/s); springs the same
+  on both sides (a mirror-symmetric design);
+* ``a_asymmetric``: the same with the left and right springs sampled
+  independently (every design asymmetric: the general 4x4 solve);
+* ``b``: ``a`` plus the pipe lengths and diameters (goal >= 10,000/s).
+
+Beside them, in the same run, today's per-design loops: ``rms_quadrature`` per
+design and speed, and the H2 route of ``examples/design_sweep.py``
+(``rms_h2(ride_system(v, road, speed))``); and the worst relative difference
+of the batch from ``rms_quadrature`` on a sample including corners of the
+box.  The machine's load average is printed too: on a shared machine another
+process on the sibling core slows the numbers down.  Prints JSON.
+"""
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"  # one core: before numpy loads BLAS
+
+import itertools  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import median_time, np  # noqa: E402
+
+try:  # pin BLAS also if it was loaded before the environment took effect
+    from threadpoolctl import threadpool_limits
+    _LIMIT = threadpool_limits(1)
+except ImportError:  # pragma: no cover - optional
+    _LIMIT = None
+
+import hisride  # noqa: E402
+from hisride.ride import ride_system, rms_h2  # noqa: E402
+from hisride.sweep import batch  # noqa: E402
+from hisride.sweep.paths import apply, build, vehicle_dict  # noqa: E402
+
+A = "hydraulics.circuits[*]"
+SPEEDS = (10.0, 30.0)
+BAND = (0.0, 20.0)
+N = 20_000
+# path: (low, high, log scale); "spring" is one column set on both sides
+BOX_A = {
+    f"{A}.elements[2].accumulator.gas_volume": (2e-4, 4e-3, True),
+    f"{A}.elements[0].resistance": (3e7, 1e9, True),
+    f"{A}.elements[4].resistance": (3e7, 1e9, True),
+    f"{A}.elements[2].elements[0].resistance": (3e7, 1e9, True),
+    "left.spring_stiffness": (8e3, 3e4, False),
+    "right.spring_stiffness": (8e3, 3e4, False),
+    "body.mass": (450.0, 800.0, False),
+}
+BOX_B = dict(BOX_A, **{
+    f"{A}.elements[1].length": (0.3, 4.0, True),
+    f"{A}.elements[3].length": (0.3, 4.0, True),
+    f"{A}.elements[1].diameter": (0.008, 0.03, True),
+    f"{A}.elements[3].diameter": (0.008, 0.03, True),
+})
+
+
+def sample(box, n, rng, symmetric_springs=True):
+    lo, hi, log = (np.array(x) for x in zip(*box.values()))
+    u = rng.random((n, lo.size))
+    if symmetric_springs:
+        paths = list(box)
+        u[:, paths.index("right.spring_stiffness")] = u[:, paths.index("left.spring_stiffness")]
+    return np.where(log, lo * (hi / lo) ** u, lo + (hi - lo) * u)
+
+
+def corners(box, count, rng):
+    lo, hi, _ = (np.array(x) for x in zip(*box.values()))
+    every = np.array(list(itertools.product(*zip(lo, hi))))
+    return every[rng.choice(len(every), size=min(count, len(every)), replace=False)]
+
+
+def throughput(base, paths, values, repeat=3):
+    batch.evaluate(base, paths, values[:500])                       # warm-up
+    t = median_time(lambda: batch.evaluate(base, paths, values), repeat=repeat, warmup=0)
+    res = batch.evaluate(base, paths, values)
+    return {"designs": len(values), "seconds": t, "designs_per_s": len(values) / t,
+            "failed": int(sum(e is not None for e in res.error)),
+            "refined_fraction": float(np.mean(res.panels > res.panels.min())),
+            "mean_panels": float(np.mean(res.panels)),
+            "max_error_estimate": float(np.nanmax(res.error_estimate))}
+
+
+def worst_vs_quadrature(base, paths, values):
+    res = batch.evaluate(base, paths, values, speeds=SPEEDS, band_hz=BAND)
+    data = vehicle_dict(base)
+    worst = 0.0
+    for i, row in enumerate(values):
+        v = build(apply(data, paths, row))
+        for speed in SPEEDS:
+            ref = hisride.rms_quadrature(v, hisride.Road(), speed, band_hz=BAND)
+            for o in batch.DEFAULT_OUTPUTS:
+                worst = max(worst, abs(res.columns[f"{o}@{speed:g}"][i] / ref[o] - 1))
+    return worst
+
+
+def per_design_loops(base, paths, values):
+    data = vehicle_dict(base)
+    road = hisride.Road()
+    designs = [build(apply(data, paths, row)) for row in values]
+
+    def quadrature():
+        for v in designs:
+            for speed in SPEEDS:
+                hisride.rms_quadrature(v, road, speed, band_hz=BAND)
+
+    def h2():
+        for v in designs:
+            for speed in SPEEDS:
+                rms_h2(ride_system(v, road, speed, band_hz=BAND), BAND)
+
+    t_q = median_time(quadrature, repeat=1, warmup=1)
+    t_h2 = median_time(h2, repeat=1, warmup=1)
+    return len(designs) / t_q, len(designs) / t_h2
+
+
+def main():
+    rng = np.random.default_rng(13)
+    base = hisride.typical()
+    load_before = os.getloadavg()[0]
+    pa, pb = list(BOX_A), list(BOX_B)
+    va = sample(BOX_A, N, rng)
+    va_asym = sample(BOX_A, N, rng, symmetric_springs=False)
+    vb = sample(BOX_B, N, rng)
+    case_a = throughput(base, pa, va)
+    case_a_asym = throughput(base, pa, va_asym)
+    case_b = throughput(base, pb, vb)
+    quad_per_s, h2_per_s = per_design_loops(base, pa, va[:4])
+    t0 = time.perf_counter()
+    err_a = worst_vs_quadrature(base, pa, np.vstack([corners(BOX_A, 24, rng), va[:16],
+                                                     va_asym[:8]]))
+    err_b = worst_vs_quadrature(base, pb, np.vstack([corners(BOX_B, 16, rng), vb[:8]]))
+    t_check = time.perf_counter() - t0
+    print(json.dumps({
+        "benchmark": "batched_ride_table_typical",
+        "table": {"outputs": list(batch.DEFAULT_OUTPUTS), "speeds": list(SPEEDS),
+                  "band_hz": list(BAND)},
+        "blas_threads": 1,
+        "load_average_1min": [load_before, os.getloadavg()[0]],
+        "a_valves_accumulators_springs_mass": case_a,
+        "a_goal_designs_per_s": 50_000,
+        "a_asymmetric_springs": case_a_asym,
+        "b_plus_pipe_lengths_diameters": case_b,
+        "b_goal_designs_per_s": 10_000,
+        "per_design_rms_quadrature_designs_per_s": quad_per_s,
+        "per_design_h2_designs_per_s": h2_per_s,
+        "speedup_a_vs_h2_loop": case_a["designs_per_s"] / h2_per_s,
+        "speedup_a_vs_quadrature_loop": case_a["designs_per_s"] / quad_per_s,
+        "worst_rel_diff_vs_rms_quadrature_a": err_a,
+        "worst_rel_diff_vs_rms_quadrature_b": err_b,
+        "accuracy_goal": 0.01,
+        "accuracy_check_seconds": t_check,
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()
