@@ -34,25 +34,38 @@ MAX_ERROR_CHARS = 500
 
 @dataclasses.dataclass(frozen=True)
 class BatchResult:
-    """The ride table of a batch of designs.
+    """The ride table of a batch of designs: the result of every evaluator
+    (:func:`evaluate_reference`, :func:`hisride.sweep.batch.evaluate`).
 
     Attributes
     ----------
     columns : dict
         ``{f"{output}@{speed:g}": ndarray (n,), "roll_stiffness": (n,),
-        "bounce_stiffness": (n,)}`` [SI: m/s^2, rad/s^2, N, m; N m/rad, N/m];
-        NaN on a row that failed.
+        "bounce_stiffness": (n,)}`` [SI: m/s^2, rad/s^2, N, m; N m/rad, N/m]:
+        the RMS values, and the static stiffness of :func:`hisride.stiffness`
+        (road held, wheels on their tyres, springs plus the HIS's quasi-static
+        K_his(0)); the batched evaluator gives 0 where nothing holds the body
+        in that direction (D(0) singular, where :func:`hisride.stiffness`
+        raises).  NaN on a row that failed.
     error : ndarray of object, shape (n,)
         None where the design was evaluated, else the reason it could not
-        be (one line).
+        be (one line: a parameter out of range, rod >= bore, a singular or
+        non-finite response, no convergence of the quadrature).
     error_estimate : ndarray, shape (n,)
-        Estimated relative error of the row's mean squares (NaN where it
-        failed).
+        Estimated relative error of the row's values, <= ``rtol`` on every
+        successful row (NaN where it failed): the reference's quadrature
+        tolerance; the batched evaluator's nested Gauss-Kronrod estimate.
+    panels : ndarray of int, shape (n,), optional
+        Gauss-Kronrod panels the row's quadrature used (diagnostic; given by
+        the batched evaluator): the base grid's count, more where the row was
+        refined, 0 for an invalid design.  None (the default) when the
+        evaluator does not report it (:func:`evaluate_reference`).
     """
 
     columns: dict
     error: np.ndarray
     error_estimate: np.ndarray
+    panels: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.error.shape[0])

@@ -1,0 +1,137 @@
+"""Which paths name which model parameters, and how the call and the rows are
+validated.
+
+A path names concrete leaves of the parsed vehicle file (:func:`_leaves`,
+:func:`~hisride.sweep.paths.expand`); each must be a parameter the model reads,
+or one no linear ride number depends on (``_NO_RIDE_EFFECT``).  A row with a
+value out of :data:`hisride.params.FIELD_BOUNDS` (or rod >= bore, a precharge
+above the static pressure) gets its one-line reason instead of a result.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import ParameterError
+from ...params import FIELD_BOUNDS, FIELD_UNITS, _range_text
+from ..paths import expand
+
+
+#: Fields no linear ride number depends on: the handling-only ones and an orifice
+#: valve's quadratic law (its linearisation is the laminar resistance).  A path
+#: may name them (they are range-checked); any other field must be one the
+#: model reads.
+_NO_RIDE_EFFECT = {"cg_height", "yaw_inertia", "roll_centre_height", "cornering_stiffness",
+                   "load_sensitivity", "unsprung_cg_height", "coefficient",
+                   "discharge_coefficient", "area"}
+_MECH_PATHS = tuple(f"{side}.{f}" for side in ("left", "right")
+                    for f in ("unsprung_mass", "tyre_stiffness", "tyre_damping",
+                              "spring_stiffness", "damper")) + \
+    ("body.mass", "body.roll_inertia", "body.half_spacing", "body.track_width")
+
+
+def _leaves(node, prefix="", out=None) -> dict:
+    """{concrete path: float} of every number of a parsed vehicle file."""
+    out = {} if out is None else out
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _leaves(v, f"{prefix}.{k}" if prefix else k, out)
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            _leaves(v, f"{prefix}[{i}]", out)
+    elif isinstance(node, (int, float)) and not isinstance(node, bool):
+        out[prefix] = float(node)
+    return out
+
+
+def _field(path: str) -> str:
+    return path.rsplit(".", 1)[-1]
+
+
+def _validate(paths, values, data, leaves):
+    """Concrete paths per parameter column, the values array, checks of the call."""
+    if isinstance(paths, str) or not hasattr(paths, "__iter__"):
+        raise ParameterError("paths", paths, "must be a sequence of dotted paths")
+    paths = list(paths)
+    try:
+        vals = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("values", values,
+                             "must be an (n, len(paths)) array of numbers") from None
+    if vals.ndim == 1 and len(paths) == 1:
+        vals = vals[:, None]
+    if vals.ndim != 2 or vals.shape[1] != len(paths):
+        raise ParameterError("values", f"<array of shape {vals.shape}>",
+                             f"must have shape (n, {len(paths)}): one column per path")
+    concrete = []
+    for p in paths:
+        cps = expand(data, p)
+        for cp in cps:
+            if cp not in leaves or _field(cp) not in FIELD_BOUNDS:
+                raise ParameterError("parameters.path", p,
+                                     f"names {cp}, which is not a parameter of the ride model")
+        concrete.append(cps)
+    return paths, vals, concrete
+
+
+def _check_modelled(model, paths, concrete) -> None:
+    """A ParameterError for a path the model neither reads nor knows to be
+    irrelevant to the ride (a field this evaluator does not know)."""
+    read = model.read_paths()
+    for p, cps in zip(paths, concrete):
+        for cp in cps:
+            if cp not in read and _field(cp) not in _NO_RIDE_EFFECT:
+                raise ParameterError("parameters.path", p,
+                                     f"names {cp}, which the batched evaluator does not model")
+
+
+def _row_errors(model, vals, concrete, n) -> np.ndarray:
+    """One-line reason per invalid row (None where valid), as hisride's own checks word it."""
+    err = np.full(n, None, dtype=object)
+    bad = np.zeros(n, dtype=bool)
+    done = set()
+    for col, cps in enumerate(concrete):
+        for cp in cps:
+            if cp in done:
+                continue
+            done.add(cp)
+            x = model.values[cp]
+            fld = _field(cp)
+            lo, hi = FIELD_BOUNDS[fld]
+            with np.errstate(invalid="ignore"):
+                out = ~((x >= lo) & (x <= hi))
+            for i in np.flatnonzero(out & ~bad):
+                err[i] = str(ParameterError(cp, float(x[i]), _range_text(fld, FIELD_UNITS[fld])))
+            bad |= out
+    for side in ("left", "right"):
+        key = f"hydraulics.cylinders.{side}"
+        if model.base.hydraulics is None or not ({f"{key}.bore", f"{key}.rod"} & model.varied):
+            continue
+        bore = np.broadcast_to(model.values[f"{key}.bore"], (n,))
+        rod = np.broadcast_to(model.values[f"{key}.rod"], (n,))
+        out = (rod >= bore) & ~bad
+        for i in np.flatnonzero(out):
+            err[i] = str(ParameterError(f"{key}.rod", float(rod[i]),
+                                        f"must be smaller than the bore ({float(bore[i])} m)"))
+        bad |= out
+    for c in model.circuits:                 # a precharge is at most the static pressure
+        for op in _all_ops(c.ops):
+            if op.kind != "branch" or "p0" not in op.paths:
+                continue
+            if not ({op.paths["p0"], op.paths["p"]} & model.varied):
+                continue
+            p0 = np.broadcast_to(model.values[op.paths["p0"]], (n,))
+            pm = np.broadcast_to(model.values[op.paths["p"]], (n,))
+            out = (p0 > pm) & ~bad
+            for i in np.flatnonzero(out):
+                err[i] = str(ParameterError(op.paths["p0"], float(p0[i]),
+                                            f"must be at most the static pressure "
+                                            f"({float(pm[i]):g} Pa)"))
+            bad |= out
+    return err
+
+
+def _all_ops(ops):
+    for op in ops:
+        yield op
+        yield from _all_ops(op.sub)
