@@ -62,17 +62,26 @@ def _write_marker(d: Path, files) -> None:
     (d / MARKER).write_text(json.dumps(payload, indent=1) + "\n", encoding="utf-8")
 
 
-def _read_marker(d: Path) -> dict | None:
-    """The marker of directory ``d``, or None when it has none (or not ours)."""
-    p = d / MARKER
+def read_marker_file(p: Path, kind: str, max_bytes: int) -> dict | None:
+    """The JSON object in the marker file ``p`` when it is a regular file of at
+    most ``max_bytes`` whose ``kind`` is ``kind``; None otherwise (a symlink,
+    a directory, a foreign or broken file are never ours)."""
     try:
         st = p.lstat()
-        if not stat.S_ISREG(st.st_mode) or st.st_size > _MARKER_MAX_BYTES:
+        if not stat.S_ISREG(st.st_mode) or st.st_size > max_bytes:
             return None
         data = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if not isinstance(data, dict) or data.get("kind") != _MARKER_KIND:
+    if not isinstance(data, dict) or data.get("kind") != kind:
+        return None
+    return data
+
+
+def _read_marker(d: Path) -> dict | None:
+    """The marker of directory ``d``, or None when it has none (or not ours)."""
+    data = read_marker_file(d / MARKER, _MARKER_KIND, _MARKER_MAX_BYTES)
+    if data is None:
         return None
     files = data.get("files")
     if not isinstance(files, list) or not all(isinstance(f, str) and f and "/" not in f

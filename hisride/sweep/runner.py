@@ -297,17 +297,8 @@ def _write_json(path: Path, obj) -> None:
 # --- the directory ---------------------------------------------------------------------
 
 def _read_marker(d: Path) -> dict | None:
-    p = d / MARKER
-    try:
-        st = p.lstat()
-        if not stat.S_ISREG(st.st_mode) or st.st_size > _MARKER_MAX_BYTES:
-            return None
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or data.get("kind") != _MARKER_KIND:
-        return None
-    return data
+    from ..publish import read_marker_file
+    return read_marker_file(d / MARKER, _MARKER_KIND, _MARKER_MAX_BYTES)
 
 
 def _foreign(d: Path) -> list:
@@ -389,14 +380,7 @@ def _locked(d: Path, shown: str):
 
 def _clear(d: Path) -> None:
     """Delete what a sweep wrote in ``d`` (only those names), the marker last."""
-    parts = d / PARTS
-    if parts.is_dir() and not parts.is_symlink():
-        for sub in os.listdir(parts):
-            if _PART.match(sub) or _TMP.match(sub):
-                with contextlib.suppress(FileNotFoundError):
-                    (parts / sub).unlink()
-        with contextlib.suppress(OSError):
-            parts.rmdir()
+    _remove_parts(d)
     for entry in os.listdir(d):
         if entry in (SPEC, VEHICLE, META, RESULTS) or _TMP.match(entry):
             with contextlib.suppress(FileNotFoundError):
@@ -408,7 +392,7 @@ def _clear(d: Path) -> None:
 
 def _remove_parts(d: Path) -> None:
     parts = d / PARTS
-    if not parts.is_dir():
+    if not parts.is_dir() or parts.is_symlink():
         return
     for sub in os.listdir(parts):
         if _PART.match(sub) or _TMP.match(sub):
