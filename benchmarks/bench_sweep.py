@@ -15,7 +15,10 @@ Beside them, in the same run, today's per-design loops: ``rms_quadrature`` per
 design and speed, and the H2 route of ``examples/design_sweep.py``
 (``rms_h2(ride_system(v, road, speed))``); and the worst relative difference
 of the batch from ``rms_quadrature`` on a sample including corners of the
-box.  The machine's load average is printed too: on a shared machine another
+box; then the example sweep (its 2^20 designs, ``examples/sweep_typical.toml``)
+through ``run_sweep`` on 1 and 2 embedded Dask workers (goal: 2 workers
+>= 1.7 x one), their tables compared, and the largest worker's memory
+(``--no-workers`` skips this part).  The machine's load average is printed too: on a shared machine another
 process on the sibling core slows the numbers down.  Prints JSON.
 """
 import os
@@ -124,6 +127,38 @@ def per_design_loops(base, paths, values):
     return len(designs) / t_q, len(designs) / t_h2
 
 
+def workers_scaling(n_designs=2 ** 20):
+    """The example spec's first ``n_designs`` through ``run_sweep`` on 1 and on
+    2 embedded workers (cluster start excluded by the runner's timing), the
+    tables compared, and the largest worker RSS (children's ru_maxrss) [MB]."""
+    import resource
+    import tempfile
+
+    import pyarrow.parquet as pq
+
+    from hisride.sweep.runner import run_sweep
+    from hisride.sweep.spec import load_spec, parse_spec
+    spec_path = Path(__file__).resolve().parents[1] / "examples" / "sweep_typical.toml"
+    text = spec_path.read_text().replace("n = 1048576", f"n = {n_designs}")
+    spec = parse_spec(text, str(spec_path), spec_path.parent)
+    assert spec.n_designs == n_designs and load_spec(spec_path).n_designs >= n_designs
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tables = []
+        for w in (1, 2):
+            d = Path(tmp) / f"w{w}"
+            summary = run_sweep(spec, d, workers=w, progress=False)
+            out[f"workers_{w}_designs_per_s"] = summary.designs_per_s
+            tables.append(pq.read_table(d / "results.parquet"))
+        out["speedup_2_vs_1_workers"] = (out["workers_2_designs_per_s"]
+                                         / out["workers_1_designs_per_s"])
+        out["tables_identical"] = bool(tables[0].equals(tables[1]))
+    out["designs"] = n_designs
+    out["max_worker_rss_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    out["speedup_goal"] = 1.7
+    return out
+
+
 def main():
     rng = np.random.default_rng(13)
     base = hisride.typical()
@@ -141,6 +176,7 @@ def main():
                                                      va_asym[:8]]))
     err_b = worst_vs_quadrature(base, pb, np.vstack([corners(BOX_B, 16, rng), vb[:8]]))
     t_check = time.perf_counter() - t0
+    scaling = workers_scaling() if "--no-workers" not in sys.argv else None
     print(json.dumps({
         "benchmark": "batched_ride_table_typical",
         "table": {"outputs": list(batch.DEFAULT_OUTPUTS), "speeds": list(SPEEDS),
@@ -160,6 +196,7 @@ def main():
         "worst_rel_diff_vs_rms_quadrature_b": err_b,
         "accuracy_goal": 0.01,
         "accuracy_check_seconds": t_check,
+        "sweep_on_workers": scaling,
     }, indent=2))
 
 
