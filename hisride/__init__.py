@@ -19,6 +19,12 @@ The public API, re-exported here:
   :func:`ride_system` + :func:`rms_h2`, :func:`rms_table`, :func:`simulate`,
   and the ISO 2631-1 :func:`weighting`.
 
+Subpackages, imported by name: :mod:`hisride.handling` (roll gradient, load
+transfer, the yaw-roll model, the ride-handling trade-off),
+:mod:`hisride.sweep` (batched evaluation, sweeps and NSGA-II on Dask; the
+``sweep`` extra), :mod:`hisride.nonlinear` (orifice valves, the gas law and
+stroke-dependent chambers in the time domain).
+
 >>> import hisride
 >>> car = hisride.typical()
 >>> modes = hisride.exact_modes(car)
