@@ -201,7 +201,7 @@ class SteerResponse:
     Attributes
     ----------
     speed : float [m/s];  ay_g : float [g];  steer_deg : float, the step [deg]
-    time_s, yaw_rate_deg_s, ay_out_g, roll_deg : ndarray
+    time_s, yaw_rate_deg_s, ay_out_g, roll_out_deg : ndarray   [s, deg/s, g, deg]
     understeer_deg_per_g : float   K of the steady state
     yaw_rise_s : float             10-90 % rise time of the yaw rate [s]
     yaw_overshoot : float          peak / steady - 1 of the yaw rate [-]
