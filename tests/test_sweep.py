@@ -405,3 +405,46 @@ def test_refuses_a_sweep_holding_other_files(one_worker, main, capsys, tmp_path)
     code, _, err = run(main, capsys, "sweep", p, "--out", d, "--quiet")
     assert code == 2 and err.count("\n") == 1 and "'analysis.ipynb'" in err
     assert snapshot(d) == before
+
+
+def test_a_list_path_sets_every_field_it_names(tmp_path):
+    """One parameter for both springs: the designs stay mirror-symmetric, the
+    batch matches rms_quadrature, and a list naming an unknown field, or a
+    field another parameter sets, is refused with the parameter's path."""
+    import hisride
+    from hisride.sweep.batch import evaluate
+    from hisride.sweep.paths import apply, build
+    from hisride.sweep.spec import designs, parse_spec
+    text = """
+vehicle = "typical"
+speeds = [20.0]
+outputs = ["bounce_acc_wk", "deflection_left"]
+[sample]
+kind = "random"
+n = 6
+seed = 3
+[[parameters]]
+name = "spring"
+path = ["left.spring_stiffness", "right.spring_stiffness"]
+range = [8e3, 3.2e4]
+"""
+    spec = parse_spec(text)
+    values = designs(spec)
+    res = evaluate(spec.base(), spec.paths, values, spec.speeds, spec.outputs, spec.band_hz,
+                   spec.road)
+    for k in (0, 5):
+        car = build(apply(spec.vehicle_data, spec.paths, values[k]))
+        assert car.left.spring_stiffness == car.right.spring_stiffness == values[k, 0]
+        q = hisride.rms_quadrature(car, spec.road, 20.0)
+        assert res.columns["bounce_acc_wk@20"][k] == pytest.approx(q["bounce_acc_wk"], rel=1e-3)
+    with pytest.raises(ParameterError) as info:
+        parse_spec(text.replace('"right.spring_stiffness"', '"right.spring"'))
+    assert info.value.field == "parameters[0].path"
+    twice = text + """
+[[parameters]]
+name = "left_spring"
+path = "left.spring_stiffness"
+range = [8e3, 3.2e4]
+"""
+    with pytest.raises(ParameterError, match="sets left.spring_stiffness"):
+        parse_spec(twice)

@@ -1,7 +1,7 @@
 """Dotted paths into a vehicle file: what a sweep's ``[[parameters]]`` name.
 
 A path follows the file's tables and arrays, ``[i]`` indexing an array and
-``[*]`` every item of one: ``body.mass``, ``left.spring_stiffness``,
+``[*]`` every item of one (a list of paths sets all their fields): ``body.mass``, ``left.spring_stiffness``,
 ``hydraulics.circuits[*].elements[2].accumulator.gas_volume``.  It must end
 on a number of the file (a field the file gives; a field left to its default
 is not in the file, so write it out first with ``hisride vehicle --write``).
@@ -41,8 +41,11 @@ def _steps(path: str) -> list:
     return steps
 
 
-def expand(data: dict, path: str) -> tuple:
-    """The concrete paths (``[*]`` expanded) that ``path`` names in ``data``.
+def expand(data: dict, path) -> tuple:
+    """The concrete paths (``[*]`` expanded) that ``path`` names in ``data``;
+    ``path`` may also be a list of paths (one parameter setting several
+    fields, e.g. ``["left.spring_stiffness", "right.spring_stiffness"]``),
+    whose expansions are joined in order.
 
     Raises
     ------
@@ -50,6 +53,14 @@ def expand(data: dict, path: str) -> tuple:
         Naming the path when a step does not exist, ``[*]`` meets no array or
         an empty one, or the path does not end on a number.
     """
+    if isinstance(path, (list, tuple)):
+        if not path or len(path) > 64:
+            raise ParameterError("parameters.path", path, "must be a path or a list of 1 to "
+                                                          "64 paths")
+        joined = []
+        for item in path:
+            joined += [c for c in expand(data, item) if c not in joined]
+        return tuple(joined)
     out = []
 
     def walk(node, steps, done):

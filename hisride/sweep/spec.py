@@ -19,6 +19,8 @@ The contract (issue 13)::
     path = "hydraulics.circuits[*].elements[2].accumulator.gas_volume"
     range = [2e-4, 4e-3]
     scale = "log"                        # "log" | "linear" (default)
+    # path may be a list: one parameter setting several fields, e.g.
+    # path = ["left.spring_stiffness", "right.spring_stiffness"]
 
 Every refusal is a :class:`~hisride.errors.ParameterError` naming the field of
 the spec (``parameters[0].path``, ``outputs[2]``, ``sample.kind``, ...).
@@ -80,10 +82,11 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}\Z")
 @dataclasses.dataclass(frozen=True)
 class Parameter:
     """One swept parameter: a column ``name`` setting every field ``path``
-    names (``[*]`` expanded) to values spanning ``low..high`` on ``scale``."""
+    names (``[*]`` expanded; a tuple of paths sets all their fields) to values
+    spanning ``low..high`` on ``scale``."""
 
     name: str
-    path: str
+    path: str | tuple
     low: float
     high: float
     scale: str = "linear"
@@ -93,7 +96,8 @@ class Parameter:
         return (self.low, self.high)
 
     def as_dict(self) -> dict:
-        return {"name": self.name, "path": self.path, "range": [self.low, self.high],
+        path = list(self.path) if isinstance(self.path, tuple) else self.path
+        return {"name": self.name, "path": path, "range": [self.low, self.high],
                 "scale": self.scale}
 
 
@@ -387,7 +391,8 @@ def _parameters(value, data: dict) -> tuple:
             raise ParameterError(f"{f}.range", rng, "must lie above 0 for scale = 'log' "
                                  "(a log range cannot include 0 or negative values); use "
                                  "scale = 'linear' or a positive low edge")
-        out.append(Parameter(name, p["path"], lo, hi, scale))
+        path = tuple(p["path"]) if isinstance(p["path"], list) else p["path"]
+        out.append(Parameter(name, path, lo, hi, scale))
     return tuple(out)
 
 
