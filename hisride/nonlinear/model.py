@@ -276,6 +276,22 @@ class NonlinearModel:
             d2[node] += d2v
         return delta, ddp, d2, dde
 
+    def _state(self, c, x, at, e):
+        """(p, q, derivatives) of circuit ``c`` whose states start at ``x[at]``:
+        its node pressures [Pa] with the eliminated node solved from volume
+        conservation, its bank flows [m^3/s], and :meth:`_eliminated`'s result."""
+        z = x[at:at + c.nstates] * self.units[at:at + c.nstates]
+        p = np.zeros(c.nd)
+        p[c.keep] = z[:c.nd - 1]
+        return p, z[c.nd - 1:], self._eliminated(c, p, e)
+
+    def _add_port_forces(self, c, p, force) -> None:
+        """Add circuit ``c``'s chamber forces a (p + p^2 / 2 beta if the chamber
+        is stroke-dependent, module docstring) on each strut to ``force``."""
+        for node, a, side, stroke, v0 in c.ports:
+            pk = p[node]
+            force[side] += a * (pk + (pk * pk / (2 * self.beta) if stroke else 0.0))
+
     def _eliminated(self, c, p, e):
         """Solve the conservation law for p_k (in place); returns the derivatives."""
         areas = np.zeros(2)
@@ -320,11 +336,7 @@ class NonlinearModel:
         at = nm
         for c in self.circuits:
             ns = c.nstates
-            z = x[at:at + ns] * self.units[at:at + ns]
-            p = np.zeros(c.nd)
-            p[c.keep] = z[:c.nd - 1]
-            q = z[c.nd - 1:]
-            ddp, d2, dde, areas = self._eliminated(c, p, e)
+            p, q, (ddp, d2, dde, areas) = self._state(c, x, at, e)
             full = c.full_of_dyn @ p + c.full_of_q @ q
             dpr = c.dp_of_full @ full
             qr, dq = _orifice(dpr, c.r0, c.kq)
@@ -337,9 +349,7 @@ class NonlinearModel:
             qdot = (c.bank_dp @ full - c.bank_r * q) / c.bank_l
             out[at:at + c.nd - 1] = pdot[c.keep] / self.units[at:at + c.nd - 1]
             out[at + c.nd - 1:at + ns] = qdot / self.units[at + c.nd - 1:at + ns]
-            for node, a, side, stroke, v0 in c.ports:
-                pk = p[node]
-                force[side] += a * (pk + (pk * pk / (2 * self.beta) if stroke else 0.0))
+            self._add_port_forces(c, p, force)
             if jac:
                 sl = slice(at, at + ns)
                 # p (dyn) as a function of the states z and of e
@@ -438,11 +448,7 @@ class NonlinearModel:
         at = nm
         for c in self.circuits:
             ns = c.nstates
-            z = x[at:at + ns] * self.units[at:at + ns]
-            p = np.zeros(c.nd)
-            p[c.keep] = z[:c.nd - 1]
-            q = z[c.nd - 1:]
-            self._eliminated(c, p, e)
+            p, q, _ = self._state(c, x, at, e)
             full = c.full_of_dyn @ p + c.full_of_q @ q
             dpr = c.dp_of_full @ full
             qr, _ = _orifice(dpr, c.r0, c.kq)
@@ -470,14 +476,9 @@ class NonlinearModel:
         force = np.zeros(2)
         at = self.nm
         for c in self.circuits:
-            ns = c.nstates
-            z = x[at:at + ns] * self.units[at:at + ns]
-            p = np.zeros(c.nd)
-            p[c.keep] = z[:c.nd - 1]
-            self._eliminated(c, p, e)
-            for node, a, side, stroke, v0 in c.ports:
-                force[side] += a * (p[node] + (p[node] ** 2 / (2 * self.beta) if stroke else 0.0))
-            at += ns
+            p, _, _ = self._state(c, x, at, e)
+            self._add_port_forces(c, p, force)
+            at += c.nstates
         return force
 
     def port_pressures(self, x, u):
@@ -487,14 +488,10 @@ class NonlinearModel:
         out = {}
         at = self.nm
         for circuit, c in zip(self.vehicle.hydraulics.circuits, self.circuits):
-            ns = c.nstates
-            z = x[at:at + ns] * self.units[at:at + ns]
-            p = np.zeros(c.nd)
-            p[c.keep] = z[:c.nd - 1]
-            self._eliminated(c, p, e)
+            p, _, _ = self._state(c, x, at, e)
             for port, (node, *_rest) in zip(circuit.ports, c.ports):
                 out[f"p_{port.side}_{port.chamber}"] = float(p[node])
-            at += ns
+            at += c.nstates
         return out
 
     def nlsys(self, name: str | None = None):
