@@ -211,9 +211,10 @@ def body_loads(car: Car, form: str = "acceleration") -> BodyLoads:
                 q[left], q[right] = couple, -couple
                 transfer[k, right], transfer[k, left] = 0.5, -0.5
         cols.append(q)
-    if car.has_pitch and form == "acceleration":
+    if car.has_pitch:
         dm[ip, ip] = ms * h ** 2
         dk[ip, ip] = -ms * GRAVITY * h
+    if car.has_pitch and form == "acceleration":
         q = np.zeros(nd)
         q[ip] = -ms * h
         front, rear = ax
@@ -223,9 +224,6 @@ def body_loads(car: Car, form: str = "acceleration") -> BodyLoads:
         for i in rear.corners:
             q[i] = -couple / len(rear.corners)
         cols.append(q)
-    elif car.has_pitch:
-        dm[ip, ip] = ms * h ** 2
-        dk[ip, ip] = -ms * GRAVITY * h
     forcing = np.column_stack(cols) if cols else np.zeros((nd, 0))
     if form == "acceleration":
         inputs = (("a_y",) if car.has_roll else ()) + (("a_x",) if car.has_pitch else ())

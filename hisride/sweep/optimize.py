@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from .spec import SweepSpec
+from .spec import SweepSpec, from_unit
 
 __all__ = ["Objective", "Constraint", "OptimizeSpec", "OptimizeResult", "parse_optimize",
            "optimize", "run_optimize", "load_optimize", "OPTIMIZE_KEYS"]
@@ -130,17 +130,6 @@ def load_optimize(path) -> OptimizeSpec:
     return parse_optimize(spec, tomllib.loads(spec.text))
 
 
-def _to_values(spec: SweepSpec, u: np.ndarray) -> np.ndarray:
-    out = np.empty_like(u)
-    for j, p in enumerate(spec.parameters):
-        if p.scale == "log":
-            a, b = math.log(p.low), math.log(p.high)
-            out[:, j] = np.clip(np.exp(a + u[:, j] * (b - a)), p.low, p.high)
-        else:
-            out[:, j] = p.low + u[:, j] * (p.high - p.low)
-    return out
-
-
 @dataclasses.dataclass(frozen=True)
 class OptimizeResult:
     """The Pareto set: ``values`` (n, p) parameter values, ``columns``
@@ -216,7 +205,7 @@ def optimize(ospec: OptimizeSpec, evaluator=None, client=None, progress=None) ->
                              xl=0.0, xu=1.0)
 
         def _evaluate(self, x, out, *args, **kwargs):
-            values = _to_values(spec, np.atleast_2d(x))
+            values = from_unit(spec, np.atleast_2d(x))
             cols, err = _merge(_evaluate(ospec, values, evaluator, client))
             bad = np.array([e is not None for e in err])
             f = np.column_stack([cols[o.column] * (1.0 if o.sense == "min" else -1.0)
@@ -244,7 +233,7 @@ def optimize(ospec: OptimizeSpec, evaluator=None, client=None, progress=None) ->
     res = minimize(_Problem(), NSGA2(pop_size=ospec.population), ("n_gen", ospec.generations),
                    seed=int(ospec.seed % (2 ** 32)), callback=_callback, verbose=False)
     x = np.empty((0, len(spec.parameters))) if res.X is None else np.atleast_2d(res.X)
-    values = _to_values(spec, x)
+    values = from_unit(spec, x)
     if len(values):
         cols, err = _merge(_evaluate(ospec, values, evaluator, client))
         keep = np.array([e is None for e in err])

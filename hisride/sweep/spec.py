@@ -51,7 +51,7 @@ from ..errors import ParameterError
 from .paths import expand, vehicle_dict
 
 __all__ = ["SweepSpec", "Parameter", "SAMPLE_KINDS", "SCALES", "MAX_DESIGNS", "RESERVED",
-           "parse_spec", "load_spec", "designs", "unit_designs", "spec_digest",
+           "parse_spec", "load_spec", "designs", "unit_designs", "from_unit", "spec_digest",
            "output_names", "known_outputs"]
 
 #: How the designs are drawn (scipy.stats.qmc for sobol and lhs).
@@ -521,7 +521,15 @@ def designs(spec: SweepSpec, start: int = 0, stop: int | None = None) -> np.ndar
     the parameters' values, in their order, mapped from the unit cube onto
     their ranges (``log``: uniform in log).  Deterministic: the same spec
     gives the same designs, and slices of the table are slices of it."""
-    u = unit_designs(spec.kind, spec.n, len(spec.parameters), spec.seed, start, stop)
+    return from_unit(spec, unit_designs(spec.kind, spec.n, len(spec.parameters), spec.seed,
+                                        start, stop))
+
+
+def from_unit(spec: SweepSpec, u: np.ndarray) -> np.ndarray:
+    """Points ``u`` of the unit cube, shape (rows, p), mapped onto the
+    parameters' ranges (``log``: uniform in log; the cube's faces exactly on
+    the range's edges)."""
+    u = np.asarray(u, dtype=float)
     out = np.empty_like(u)
     for j, p in enumerate(spec.parameters):
         uj = u[:, j]
