@@ -1,5 +1,6 @@
 """The ride commands of the ``hisride`` command line: ``rms`` (RMS ride
-indices by quadrature or H2, half-cars and corner-form cars) and
+indices by quadrature or H2, half-cars and corner-form cars, or with
+equivalent-linear orifice valves for half-cars) and
 ``weighting`` (ISO 2631-1 weighting magnitudes)."""
 
 from __future__ import annotations
@@ -96,11 +97,26 @@ def _cmd_rms(args) -> int:
     road = _road(args)
     v = _any_vehicle(args)
     if not isinstance(v, Vehicle):
+        if args.method == "equivalent-linear":
+            raise ParameterError("--method", args.method, "is for half-cars (the nonlinear "
+                                 "model of a corner-form car is not built yet); use "
+                                 "quadrature or h2")
         return _car_rms(args, v, road, speeds, band)
     fl = _fleet(v)
-    table = rms_table(fl.vehicles, road, speeds, band, method=args.method,
-                      resonances=fl.resonances())
+    fixed = None
+    if args.method == "equivalent-linear":
+        from .nonlinear.equivalent import equivalent_rms_table
+        table, fixed = equivalent_rms_table(fl.vehicles, road, speeds, band,
+                                            resonances=fl.resonances())
+    else:
+        table = rms_table(fl.vehicles, road, speeds, band, method=args.method,
+                          resonances=fl.resonances())
     data = table.as_dict()
+    if fixed is not None:
+        # the fixed point of every car with orifice valves (the others are their own)
+        data["equivalent_linear"] = {name: {f"{s:g}": eq.as_dict() for s, eq in per.items()}
+                                     for name, per in fixed.items()
+                                     if any(eq.iterations for eq in per.values())}
     for s in speeds:
         per = {n: v[f"{s:g}"] for n, v in data["vehicles"].items()}
         bad = non_finite(per)
@@ -138,8 +154,11 @@ def add_ride_commands(sub, common, speed_help: str) -> None:
                     help=f"speed [m/s], {speed_help}; repeat or comma-separate "
                          "(default 10 and 30)")
     sp.add_argument("--band", default="0,20", metavar="LOW,HIGH", help="band [Hz] (default 0,20)")
-    sp.add_argument("--method", choices=["quadrature", "h2"], default="quadrature",
-                    help="quadrature of the exact PSDs (default) or H2 norms of the LTI model")
+    sp.add_argument("--method", choices=["quadrature", "h2", "equivalent-linear"],
+                    default="quadrature",
+                    help="quadrature of the exact PSDs (default), H2 norms of the LTI model, "
+                         "or quadrature with each orifice valve at its equivalent (statistical) "
+                         "linearisation for this road and speed")
     # default=None: the road flags given explicitly are known (--iso-class refuses them)
     sp.add_argument("--road-c", type=float, default=None, metavar="C",
                     help="roughness coefficient of S = c kappa^-2w (default 50e-8)")

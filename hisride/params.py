@@ -66,23 +66,26 @@ discharge_coefficient -         0.01     1        0.7
 area                m^2         1e-10    1        3e-5
 precharge_pressure  Pa          1e2      1e10     9e5
 precharge_volume    m^3         1e-9     10       1.15e-3
+linearisation_flow  m^3/s       0        1        3e-5
 ==================  ==========  =======  =======  =============
 
 The last six (handling) are optional (``None``: not given; canonical values
 from the full-car presets); only the handling analyses
 (:mod:`hisride.handling`) read them, so they never change a ride number.
 
-The last six (nonlinear elements, issue 15) are optional too: an orifice
+The last seven (nonlinear elements, issue 15) are optional too: an orifice
 valve (:class:`OrificeValve`: ``laminar_resistance`` R_0 and either the
 orifice ``coefficient`` K or a ``discharge_coefficient`` Cd with an
-``area`` A, K = rho / (2 Cd^2 A^2)) and an accumulator's precharge
+``area`` A, K = rho / (2 Cd^2 A^2), and optionally the RMS
+``linearisation_flow`` its linear models assume) and an accumulator's precharge
 (:class:`Accumulator` ``precharge_pressure`` p_0 and ``precharge_volume``
 V_0, in place of ``gas_volume``); canonical values from
 :func:`hisride.nonlinear.example_car`.  The discharge coefficient keeps its
 physical range.  A cylinder may also be ``stroke_dependent`` (a bool: its
 chambers hold V_0 + A e in the nonlinear model).  Every linear model of such
 a car is its linearisation about the static equilibrium: an orifice is the
-linear valve R_0 (zero mean flow), a precharged accumulator has the gas
+linear valve R_0 (zero mean flow; R_0 + sqrt(8/pi) K sigma_Q with a
+``linearisation_flow`` sigma_Q), a precharged accumulator has the gas
 volume V_m = V_0 (p_0 / p_m)^(1/n) at the static pressure p_m, and a
 stroke-dependent chamber its volume V_0 at e = 0.
 
@@ -131,6 +134,7 @@ FIELD_UNITS = {
     "cornering_stiffness": "N/rad", "load_sensitivity": "1/N", "unsprung_cg_height": "m",
     "laminar_resistance": "Pa s/m^3", "coefficient": "Pa s^2/m^6", "discharge_coefficient": "-",
     "area": "m^2", "precharge_pressure": "Pa", "precharge_volume": "m^3",
+    "linearisation_flow": "m^3/s",
 }
 
 #: Closed plausibility range (min, max) of every numeric field, in the unit
@@ -152,6 +156,7 @@ FIELD_BOUNDS = {
     "laminar_resistance": (1.0, 1e15), "coefficient": (1.0, 1e24),
     "discharge_coefficient": (0.01, 1.0), "area": (1e-10, 1.0),
     "precharge_pressure": (1e2, 1e10), "precharge_volume": (1e-9, 10.0),
+    "linearisation_flow": (0.0, 1.0),
 }
 
 #: The optional handling fields of a body and of a corner (``None``: not given).
@@ -523,6 +528,10 @@ class Valve:
         """True for the linear valve (every model treats it alike)."""
         return True
 
+    def scaled(self, factor: float) -> "Valve":
+        """The valve with its pressure drop at every flow times ``factor``."""
+        return replace(self, resistance=self.resistance * factor)
+
 
 @dataclass(frozen=True)
 class OrificeValve(Valve):
@@ -531,8 +540,15 @@ class OrificeValve(Valve):
     Give either ``coefficient`` K or both ``discharge_coefficient`` Cd and
     ``area`` A (then K = rho / (2 Cd^2 A^2), rho the fluid density:
     :meth:`orifice_coefficient`).  Every linear model sees the valve
-    linearised at zero mean flow, ``resistance`` = R_0 (derived, not an
-    argument); :mod:`hisride.nonlinear` uses the full law.
+    linearised, ``resistance`` (derived, not an argument): at zero mean flow
+    R_0, or with a ``linearisation_flow`` sigma_Q the statistical
+    (equivalent) linearisation of a zero-mean Gaussian flow of RMS sigma_Q,
+
+        R_eq = R_0 + sqrt(8 / pi) K sigma_Q,
+
+    the R minimising E[(R_0 Q + K Q |Q| - R Q)^2] (E[|Q|^3] = sqrt(8/pi)
+    sigma^3; :func:`hisride.nonlinear.equivalent_linear` finds the sigma_Q
+    of a road).  :mod:`hisride.nonlinear` always uses the full law.
 
     Attributes
     ----------
@@ -545,8 +561,11 @@ class OrificeValve(Valve):
         Cd [-] of the orifice, with ``area``.
     area : float or None
         Orifice flow area A [m^2], with ``discharge_coefficient``.
+    linearisation_flow : float or None
+        RMS flow sigma_Q [m^3/s] the linear models assume (None: 0); needs
+        the ``coefficient`` (K must not depend on the fluid).
     resistance : float
-        The linearised resistance R_0 [Pa s/m^3] (read-only, derived).
+        The linearised resistance [Pa s/m^3] (read-only, derived, above).
     """
 
     resistance: float = field(init=False, default=0.0)
@@ -554,13 +573,13 @@ class OrificeValve(Valve):
     coefficient: float | None = None
     discharge_coefficient: float | None = None
     area: float | None = None
+    linearisation_flow: float | None = None
 
     kind = "orifice"
 
     def __post_init__(self):
         _number(self, "laminar_resistance")
-        object.__setattr__(self, "resistance", self.laminar_resistance)
-        _optional(self, ("coefficient", "discharge_coefficient", "area"))
+        _optional(self, ("coefficient", "discharge_coefficient", "area", "linearisation_flow"))
         given = self.coefficient is not None
         geometric = (self.discharge_coefficient is not None, self.area is not None)
         if given and any(geometric):
@@ -572,10 +591,27 @@ class OrificeValve(Valve):
             raise ParameterError(f"OrificeValve.{missing}", None,
                                  "missing: an orifice needs its coefficient, or both its "
                                  "discharge_coefficient and area")
+        r = self.laminar_resistance
+        if self.linearisation_flow is not None:
+            if not given:
+                raise ParameterError("OrificeValve.linearisation_flow", self.linearisation_flow,
+                                     "needs the orifice's coefficient K (with a "
+                                     "discharge_coefficient and area K depends on the fluid)")
+            r += math.sqrt(8 / math.pi) * self.coefficient * self.linearisation_flow
+        object.__setattr__(self, "resistance", r)
 
     @property
     def is_linear(self) -> bool:
         return False
+
+    def scaled(self, factor: float) -> "OrificeValve":
+        """The valve with its pressure drop at every flow times ``factor``
+        (R_0 and K scaled; a geometric orifice's area by 1/sqrt(factor))."""
+        if self.coefficient is not None:
+            return replace(self, laminar_resistance=self.laminar_resistance * factor,
+                           coefficient=self.coefficient * factor)
+        return replace(self, laminar_resistance=self.laminar_resistance * factor,
+                       area=self.area / math.sqrt(factor))
 
     def orifice_coefficient(self, density: float) -> float:
         """K [Pa s^2/m^6]: the given coefficient, or rho / (2 Cd^2 A^2)."""

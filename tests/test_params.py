@@ -208,6 +208,8 @@ def test_bounds_cover_every_numeric_field_and_the_docstring_table_matches():
     # the nonlinear elements' fields (issue 15) from the nonlinear example car
     from hisride.nonlinear import example_car
     full_floats += list(_floats(example_car()))
+    full_floats += list(_floats(hisride.params.OrificeValve(
+        laminar_resistance=1e8, coefficient=1e12, linearisation_flow=1e-4)))
     assert {name for name, _ in _floats(hisride.typical())} | \
         {name for name, _ in full_floats if name in FIELD_BOUNDS} == set(FIELD_BOUNDS)
     table = {}

@@ -487,8 +487,7 @@ class Tradeoff:
 # --- building the families --------------------------------------------------------
 
 def _scaled_elements(elements: tuple, valve_scale: float) -> tuple:
-    return tuple(replace(e, resistance=e.resistance * valve_scale) if isinstance(e, Valve) else e
-                 for e in elements)
+    return tuple(e.scaled(valve_scale) if isinstance(e, Valve) else e for e in elements)
 
 
 def _scaled_tap(tap: Tap, gas_scale: float, valve_scale: float) -> Tap:

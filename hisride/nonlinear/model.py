@@ -202,10 +202,11 @@ class NonlinearModel:
         cap = np.maximum(cap, 0.0)
         res = []
         for (i, j, r), law in zip(net.resistors, laws):
-            r0, kq = law
-            if not math.isclose(r0, r, rel_tol=1e-12):  # pragma: no cover
+            r0, kq, _ = law
+            # an orifice linearised at a flow amplitude has r > R_0 in the network
+            if not kq and not math.isclose(r0, r, rel_tol=1e-12):  # pragma: no cover
                 raise AssertionError("resistor walk differs from the network")
-            res.append((i, j, r, kq))
+            res.append((i, j, r0, kq))
         for i, j, r, kq in res:
             if kq and (i in alg or j in alg):
                 raise ParameterError(f"hydraulics.circuits[{ci}]", circuit.name,
@@ -246,6 +247,7 @@ class NonlinearModel:
         c.res_inc[ri, np.arange(len(res))] = 1.0
         c.res_inc[rj, np.arange(len(res))] -= 1.0
         c.res_inc_dyn = c.res_inc[dyn]
+        c.res_paths = [law[2] for law in laws]    # the valves (vehicle paths) of each resistor
         c.r0 = np.array([r[2] for r in res])
         c.kq = np.array([r[3] for r in res])
         c.bank_i = banks[:, 0].astype(int)
@@ -310,6 +312,58 @@ class NonlinearModel:
                 break
         return ddp, d2, dde, areas
 
+    def _full_jac(self, c, ddp, dde, areas):
+        """d(p_dyn)/dz, d(p_dyn)/de, dq/dz and d(p_full)/dz, d(p_full)/de of
+        circuit ``c`` (z its states in physical units, e the strut extensions)."""
+        ns = c.nstates
+        dp_dz = np.zeros((c.nd, ns))
+        dp_dz[c.keep, np.arange(c.nd - 1)] = 1.0
+        dp_dz[c.k, :c.nd - 1] = -ddp[c.keep] / ddp[c.k]
+        dp_de = np.zeros((c.nd, 2))
+        dp_de[c.k] = -(dde.sum(axis=0) + areas) / ddp[c.k]
+        dq_dz = np.zeros((len(c.banks), ns))
+        dq_dz[:, c.nd - 1:] = np.eye(len(c.banks))
+        dfull_dz = c.full_of_dyn @ dp_dz + c.full_of_q @ dq_dz
+        dfull_de = c.full_of_dyn @ dp_de
+        return dp_dz, dp_de, dq_dz, dfull_dz, dfull_de
+
+    @property
+    def resistors(self) -> list:
+        """One entry per lumped resistor (consecutive valves are one), in the
+        order of :meth:`valve_flows`: (circuit name, valve paths, R_0 [Pa s/m^3],
+        K [Pa s^2/m^6]); a pipe-free circuit has no resistor without a valve."""
+        return [(circuit.name, paths, float(r0), float(k))
+                for circuit, c in zip(self.vehicle.hydraulics.circuits, self.circuits)
+                for paths, r0, k in zip(c.res_paths, c.r0, c.kq)]
+
+    def valve_flows(self, x, u, jac=False):
+        """Flow Q [m^3/s] through every resistor of :attr:`resistors` at (x, u),
+        from R_0 Q + K Q |Q| = Delta p (and dQ/dx, dQ/du with ``jac``)."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        nm = self.nm
+        y = self.cm @ x[:nm] + self.dm[:, :4] @ u
+        e = y[self.rows_e]
+        flows, dx, du = [], [], []
+        at = nm
+        for c in self.circuits:
+            p, q, (ddp, d2, dde, areas) = self._state(c, x, at, e)
+            full = c.full_of_dyn @ p + c.full_of_q @ q
+            qr, dq = _orifice(c.dp_of_full @ full, c.r0, c.kq)
+            flows.append(qr)
+            if jac:
+                _, _, _, dfull_dz, dfull_de = self._full_jac(c, ddp, dde, areas)
+                dqr = dq[:, None] * c.dp_of_full
+                rows = np.zeros((qr.size, x.size))
+                rows[:, at:at + c.nstates] = (dqr @ dfull_dz) * self.units[at:at + c.nstates]
+                rows[:, :nm] = dqr @ dfull_de @ self.cm[self.rows_e]
+                dx.append(rows)
+                du.append(dqr @ dfull_de @ self.dm[self.rows_e][:, :4])
+            at += c.nstates
+        if not jac:
+            return np.concatenate(flows)
+        return np.concatenate(flows), np.vstack(dx), np.vstack(du)
+
     # ------------------------------------------------------------------- rhs
     def rhs(self, t, x, u, jac=False):
         """f(x, u) (and its Jacobians df/dx, df/du with ``jac``).
@@ -352,16 +406,7 @@ class NonlinearModel:
             self._add_port_forces(c, p, force)
             if jac:
                 sl = slice(at, at + ns)
-                # p (dyn) as a function of the states z and of e
-                dp_dz = np.zeros((c.nd, ns))
-                dp_dz[c.keep, np.arange(c.nd - 1)] = 1.0
-                dp_dz[c.k, :c.nd - 1] = -ddp[c.keep] / ddp[c.k]
-                dp_de = np.zeros((c.nd, 2))
-                dp_de[c.k] = -(dde.sum(axis=0) + areas) / ddp[c.k]
-                dq_dz = np.zeros((len(q), ns))
-                dq_dz[:, c.nd - 1:] = np.eye(len(q))
-                dfull_dz = c.full_of_dyn @ dp_dz + c.full_of_q @ dq_dz
-                dfull_de = c.full_of_dyn @ dp_de
+                dp_dz, dp_de, dq_dz, dfull_dz, dfull_de = self._full_jac(c, ddp, dde, areas)
                 dqr = dq[:, None] * c.dp_of_full
                 dinflow_dz = -(c.res_inc_dyn @ (dqr @ dfull_dz)) - c.inc_dyn @ dq_dz
                 dinflow_de = -(c.res_inc_dyn @ (dqr @ dfull_de))
@@ -537,8 +582,9 @@ def _gas_energy(p, vm, pm, n):
 
 
 def _walk_laws(circuit, hyd, branches, segments, orders, net):
-    """The (R0, K) of each resistor of ``net`` and the (dyn node, Accumulator)
-    of each accumulator, in the order :meth:`Network.walk` lays them."""
+    """The (R0, K, valve paths) of each resistor of ``net`` and the (dyn node,
+    Accumulator) of each accumulator, in the order :meth:`Network.walk` lays
+    them (consecutive valves are one resistor: their R0 and K add)."""
     from ..hydraulics.rational import Network, _circuit_index, _circuit_path, _order_of
     fluid = hyd.fluid
     laws, gas = [], []
@@ -557,21 +603,24 @@ def _walk_laws(circuit, hyd, branches, segments, orders, net):
             return out
 
         def walk(self, elements, node, path=""):
-            pending = (0.0, 0.0)
+            pending = (0.0, 0.0, ())
             beta = fluid.bulk_modulus
             for i, e in enumerate(elements):
                 here = f"{path}.elements[{i}]"
                 if isinstance(e, Valve):
-                    kq = e.orifice_coefficient(fluid.density) if isinstance(e, OrificeValve) \
-                        else 0.0
-                    pending = (pending[0] + e.resistance, pending[1] + kq)
+                    # an orifice's own law: its R_0, whatever flow the linear models assume
+                    if isinstance(e, OrificeValve):
+                        r0, kq = e.laminar_resistance, e.orifice_coefficient(fluid.density)
+                    else:
+                        r0, kq = e.resistance, 0.0
+                    pending = (pending[0] + r0, pending[1] + kq, pending[2] + (here,))
                 elif isinstance(e, Pipe):
                     nbr, nseg = _order_of(here, branches, segments, orders)
                     ell = e.length / nseg
                     half = e.area * ell / beta / 2
                     inert, res = pipe_branches(e, fluid, nbr)
                     node = self.attach(node, pending, half)
-                    pending = (0.0, 0.0)
+                    pending = (0.0, 0.0, ())
                     for k in range(nseg):
                         nxt = self.node(half if k == nseg - 1 else 2 * half)
                         for lk, rk in zip(inert, res):
@@ -579,7 +628,7 @@ def _walk_laws(circuit, hyd, branches, segments, orders, net):
                         node = nxt
                 elif isinstance(e, Branch):
                     junction = node if pending[0] == 0 else self.attach(node, pending, 0.0)
-                    pending = (0.0, 0.0)
+                    pending = (0.0, 0.0, ())
                     end, tail = self.walk(e.elements, junction, here)
                     self.attach(end, tail, e.accumulator.capacitance, e.accumulator)
                     node = junction
@@ -589,7 +638,7 @@ def _walk_laws(circuit, hyd, branches, segments, orders, net):
     cch = chamber_capacitance(circuit, hyd)
     w = Walker([], [], [], [])
     start = w.node(float(cch[0]))
-    path = _circuit_path(_circuit_index(circuit, hyd)) if orders else ""
+    path = _circuit_path(_circuit_index(circuit, hyd))
     end, pending = w.walk(circuit.elements, start, path)
     w.attach(end, pending, float(cch[1]))
     if w.caps != net.caps or w.banks != net.banks or \
