@@ -254,27 +254,15 @@ _FILES = ("pareto.parquet", "pareto.png", "spec.toml", "meta.json", MARKER)
 def _check_out(out):
     """``out`` new, empty or a previous optimisation's (only its files); refused
     and untouched otherwise."""
-    import os
-    from pathlib import Path
-    shown = os.fspath(out) if isinstance(out, (str, os.PathLike)) else None
-    if not shown or "\0" in shown:
-        raise ParameterError("--out", out, "must name a directory, e.g. optimize-out")
-    d = Path(shown)
-    if d.exists() and (not d.is_dir() or d.is_symlink()):
-        raise ParameterError("--out", shown, "exists and is not a directory")
-    if not d.exists():
-        if not d.absolute().parent.is_dir():
-            raise ParameterError("--out", shown, "is in a directory that does not exist")
-        return d
-    entries = os.listdir(d)
-    if entries and MARKER not in entries:
-        raise ParameterError("--out", shown, f"is a non-empty directory that is not a hisride "
-                             f"optimisation (it has no {MARKER}); give a new or empty one")
-    foreign = [e for e in entries if e not in _FILES and not e.startswith(".")
-               or (d / e).is_symlink()]
-    if foreign:
-        raise ParameterError("--out", shown, f"holds {foreign[0]!r}, which no optimisation "
-                             "writes; move it away or give another directory")
+    from .runner import check_out_dir
+
+    def foreign(d):
+        return [e for e in sorted(d.iterdir()) if e.name not in _FILES and
+                not e.name.startswith(".") or e.is_symlink()]
+
+    d, _ = check_out_dir(out, "optimisation", "optimize-out",
+                         lambda d: (d / MARKER).is_file(),
+                         lambda d: [e.name for e in foreign(d)], MARKER, links=False)
     return d
 
 

@@ -319,14 +319,21 @@ def _foreign(d: Path) -> list:
     return out
 
 
-def _check_out(out) -> tuple:
-    """(directory, shown name), the directory new, empty or a sweep's; refused
-    (and untouched) otherwise."""
+def check_out_dir(out, what: str, example: str, has_marker, foreign, marker: str,
+                  fresh=lambda entries: False, links: bool = True) -> tuple:
+    """(directory, shown name) of ``--out``: new, empty or a previous ``what``
+    of hisride's; refused, and untouched, otherwise.
+
+    ``has_marker(d)`` says whether ``d`` carries a valid ``marker``,
+    ``foreign(d)`` lists the entries no ``what`` writes, and ``fresh(entries)``
+    accepts an unmarked directory left by a run killed on its first write;
+    ``links`` False refuses a symbolic link as the directory.
+    """
     shown = os.fspath(out) if isinstance(out, (str, os.PathLike)) else None
     if not shown or "\0" in shown:
-        raise ParameterError("--out", out, "must name a directory, e.g. sweep-out")
+        raise ParameterError("--out", out, f"must name a directory, e.g. {example}")
     d = Path(shown)
-    if d.exists() and not d.is_dir():
+    if (d.is_symlink() and not links) or (d.exists() and not d.is_dir()):
         raise ParameterError("--out", shown, "exists and is not a directory")
     parent = Path(os.path.abspath(shown)).parent
     if not d.exists():
@@ -339,19 +346,26 @@ def _check_out(out) -> tuple:
         raise ParameterError("--out", shown, f"cannot be read ({err.strerror})") from None
     if not entries:
         return d, shown
-    marker = _read_marker(d)
-    if marker is None:
-        if all(e.startswith(f"{MARKER}.tmp-") for e in entries):   # killed on its first write
+    if not has_marker(d):
+        if fresh(entries):
             return d, shown
         raise ParameterError("--out", shown, f"is a non-empty directory that is not a hisride "
-                             f"sweep (it has no {MARKER}); give a new or empty directory, or "
-                             "a previous sweep")
-    foreign = _foreign(d)
-    if foreign:
-        more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
-        raise ParameterError("--out", shown, f"holds {foreign[0]!r}{more}, which is not part "
-                             "of a hisride sweep; move it away or give another directory")
+                             f"{what} (it has no {marker}); give a new or empty directory, or "
+                             f"a previous {what}")
+    bad = foreign(d)
+    if bad:
+        more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
+        raise ParameterError("--out", shown, f"holds {bad[0]!r}{more}, which is not part "
+                             f"of a hisride {what}; move it away or give another directory")
     return d, shown
+
+
+def _check_out(out) -> tuple:
+    """(directory, shown name), the directory new, empty or a sweep's."""
+    return check_out_dir(out, "sweep", "sweep-out", lambda d: _read_marker(d) is not None,
+                         _foreign, MARKER,
+                         fresh=lambda entries: all(e.startswith(f"{MARKER}.tmp-")
+                                                   for e in entries))
 
 
 @contextlib.contextmanager
