@@ -449,9 +449,16 @@ def _cmd_vehicle(args) -> int:
         if not args.write:
             raise ParameterError("--write", args.write, "must be a file name, e.g. my_car.toml")
         name = args.preset or "typical"
+        if args.nonlinear and name != "typical":
+            raise ParameterError("--nonlinear", name, "is for the half-car preset typical "
+                                 "(the nonlinear model of a corner-form car is not built yet)")
         if name == "typical":
             from .io import save_vehicle
-            path = save_vehicle(typical(), args.write)
+            v = typical()
+            if args.nonlinear:
+                from .nonlinear.model import example_car
+                v, name = example_car(v), "typical (nonlinear elements)"
+            path = save_vehicle(v, args.write)
         else:
             path = _write_file(preset_text(name), args.write)
         print(f"wrote the {name} vehicle to {path}")
@@ -547,6 +554,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_handling_commands(sub, common)
     from .cli_sweep import add_sweep_commands
     add_sweep_commands(sub, common)
+    from .cli_nonlinear import add_nonlinear_commands
+    add_nonlinear_commands(sub, common, speed_help)
 
     sp = sub.add_parser("vehicle", help="write a preset vehicle file, or check one")
     group = sp.add_mutually_exclusive_group(required=True)
@@ -557,6 +566,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .car.io import PRESETS
     sp.add_argument("--preset", choices=list(PRESETS), default=None,
                     help="the preset --write writes (default typical)")
+    sp.add_argument("--nonlinear", action="store_true",
+                    help="with --write: the half-car with orifice valves, precharged "
+                         "accumulators and stroke-dependent chambers that linearises to it "
+                         "(hisride.nonlinear.example_car)")
     sp.set_defaults(func=_cmd_vehicle)
     return p
 

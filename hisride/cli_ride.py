@@ -159,6 +159,18 @@ def add_ride_commands(sub, common, speed_help: str) -> None:
                     help="quadrature of the exact PSDs (default), H2 norms of the LTI model, "
                          "or quadrature with each orifice valve at its equivalent (statistical) "
                          "linearisation for this road and speed")
+    add_road_arguments(sp)
+    sp.set_defaults(func=_cmd_rms)
+
+    sp = sub.add_parser("weighting", help="ISO 2631-1 frequency weighting magnitudes")
+    sp.add_argument("name", choices=["Wk", "We", "Wd"])
+    sp.add_argument("--freqs", required=True, metavar="F1,F2,..", help="frequencies [Hz]")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.set_defaults(func=_cmd_weighting)
+
+
+def add_road_arguments(sp) -> None:
+    """The road flags (read back by :func:`_road`)."""
     # default=None: the road flags given explicitly are known (--iso-class refuses them)
     sp.add_argument("--road-c", type=float, default=None, metavar="C",
                     help="roughness coefficient of S = c kappa^-2w (default 50e-8)")
@@ -171,11 +183,4 @@ def add_ride_commands(sub, common, speed_help: str) -> None:
     sp.add_argument("--coherence", choices=["isotropic", "full", "none"], default="isotropic",
                     help="the two tracks: one isotropic surface (default), identical, or "
                          "independent")
-    sp.set_defaults(func=_cmd_rms)
-
-    sp = sub.add_parser("weighting", help="ISO 2631-1 frequency weighting magnitudes")
-    sp.add_argument("name", choices=["Wk", "We", "Wd"])
-    sp.add_argument("--freqs", required=True, metavar="F1,F2,..", help="frequencies [Hz]")
-    sp.add_argument("--json", action="store_true", help="print JSON")
-    sp.set_defaults(func=_cmd_weighting)
 

@@ -246,10 +246,12 @@ def report_files(speeds, vehicle=None) -> tuple:
     """The names of the files :func:`build_report` writes for ``speeds`` (besides
     :data:`MARKER`); with ``vehicle``, its handling figures too."""
     from .report_handling import handling_files
+    from .report_nonlinear import nonlinear_files
     return tuple(sorted({"index.md", "index.html", "results.json", "rms.csv",
                          "figure2_frf.png", "bode_exact_vs_lti.png", "pole_map.png",
                          "rms_bars.png"} | {f"psd_{s:g}ms.png" for s in speeds}
-                        | set(handling_files(vehicle) if vehicle is not None else ())))
+                        | set(handling_files(vehicle) if vehicle is not None else ())
+                        | set(nonlinear_files(vehicle) if vehicle is not None else ())))
 
 
 
@@ -302,7 +304,11 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(8, quiet)
+        from .report_handling import handling_files
+        from .report_nonlinear import nonlinear_files
+        # the handling section reports once (roll) or three times (with yaw)
+        steps = 8 + {0: 0, 2: 1}.get(len(handling_files(v)), 3) + 2 * len(nonlinear_files(v))
+        progress = _Progress(steps, quiet)
         fl = fleet(v)
         missing = missing_equivalents(fl)
         vehicles = fl.vehicles
@@ -346,6 +352,9 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         from .report_handling import handling_section
         handling = handling_section(fl.vehicles, tmp, road, progress=progress)
         figures += handling.figures
+        from .report_nonlinear import nonlinear_section
+        nonlinear = nonlinear_section(v, tmp, road, speeds, band, progress=progress)
+        figures += nonlinear.figures
 
         filters = _filter_summary(road, v.body.track_width)
         lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car",
@@ -382,6 +391,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
             "reading": lines,
             "warnings": warn,
             "handling": handling.results,
+            **({"nonlinear": nonlinear.results} if nonlinear.results else {}),
             "figures": [p.name for p, _ in figures],
         }
         bad = non_finite(results)
@@ -391,7 +401,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
         doc = _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
-                        filters, missing, handling)
+                        filters, missing, handling, nonlinear)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {v.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json, rms.csv")
@@ -450,7 +460,7 @@ def _write_tables(tmp: Path, quad, h2, speeds) -> None:
 
 
 def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures,
-              fs, missing, handling=None) -> _Doc:
+              fs, missing, handling=None, nonlinear=None) -> _Doc:
     doc = _Doc()
     present = [n for n in fl.vehicles if n != "his"]
     if present:
@@ -517,6 +527,8 @@ def _document(v, d, fl, ss_fl, acc, quad, h2, speeds, band, road, lines, figures
                 "yes" if a.within() else "NO") for n, a in acc.items()])
     if handling is not None:
         handling.write(doc)
+    if nonlinear is not None:
+        nonlinear.write(doc)
     doc.h(2, "Figures")
     for path, caption in figures:
         doc.img(path, caption)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["RoadInput", "SineInput", "ProfileInput", "Bump", "Sum", "random_road"]
+__all__ = ["RoadInput", "SineInput", "ProfileInput", "Bump", "Shifted", "Sum", "random_road"]
 
 
 def _finite(name, value, positive=False):
@@ -112,12 +112,31 @@ class Bump(RoadInput):
         self.breakpoints = (self.start, self.end)
 
     def __call__(self, t):
-        if t <= self.start or t >= self.end:
-            return np.zeros(4)
+        return self.many(np.array([t]))[:, 0]
+
+    def many(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
         k = math.pi * self.speed / self.length
         arg = k * (t - self.start)
-        a = self.height * self.tracks
-        return np.concatenate([a * math.sin(arg), a * k * math.cos(arg)])
+        on = (t > self.start) & (t < self.end)
+        a = self.height * self.tracks[:, None]
+        return np.vstack([a * np.where(on, np.sin(arg), 0.0), a * k * np.where(on, np.cos(arg), 0.0)])
+
+
+class Shifted(RoadInput):
+    """``base`` seen from ``t0`` on: u(t) = base(t + t0) (a record in pieces)."""
+
+    def __init__(self, base: RoadInput, t0: float):
+        if not isinstance(base, RoadInput):
+            raise ParameterError("base", base, "must be a RoadInput")
+        self.base, self.t0 = base, _finite("t0", t0)
+        self.breakpoints = tuple(b - self.t0 for b in base.breakpoints)
+
+    def __call__(self, t):
+        return self.base(t + self.t0)
+
+    def many(self, t):
+        return self.base.many(np.asarray(t, dtype=float) + self.t0)
 
 
 class Sum(RoadInput):

@@ -43,7 +43,7 @@ from ..mechanics import MECH_OUTPUTS, mechanical_block
 from ..params import Accumulator, Branch, OrificeValve, Pipe, Valve, Vehicle
 from ..vehicle import check_vehicle
 
-__all__ = ["NonlinearModel", "example_car", "ROAD_INPUTS"]
+__all__ = ["NonlinearModel", "example_car", "linearised", "ROAD_INPUTS"]
 
 ROAD_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r")
 _SIDE = {"left": 0, "right": 1}
@@ -90,6 +90,39 @@ def example_car(v: Vehicle | None = None, coefficient: float = 1e12,
     h = replace(h, cylinder_left=replace(h.cylinder_left, stroke_dependent=True),
                 cylinder_right=replace(h.cylinder_right, stroke_dependent=True))
     return replace(v, name=v.name[:54] + "-nonlinear", hydraulics=h)
+
+
+def linearised(v: Vehicle) -> Vehicle:
+    """The linear car every linear model of ``v`` sees, made explicit.
+
+    Each orifice becomes the linear valve of its ``resistance`` (R_0, or R_eq
+    with a ``linearisation_flow``), each precharged accumulator the linear one
+    of its mean gas volume, and no chamber is stroke-dependent; so
+    :class:`NonlinearModel` of the result is linear (its f = A x + B u of
+    :func:`hisride.lti` of ``v``).  A car with no nonlinear element is returned
+    as it is.
+    """
+    h = v.hydraulics
+    if h is None:
+        return v
+
+    def element(e):
+        if isinstance(e, OrificeValve):
+            return Valve(e.resistance)
+        if isinstance(e, Branch):
+            a = e.accumulator
+            if a.is_precharged:
+                a = Accumulator(a.mean_gas_volume, a.pressure, a.polytropic_index)
+            return Branch(a, tuple(element(x) for x in e.elements))
+        return e
+
+    lin = h.map_elements(element)
+    # None (not given) stays None: only a stroke-dependent chamber changes
+    lin = replace(lin, **{side: replace(c, stroke_dependent=None)
+                          for side, c in (("cylinder_left", lin.cylinder_left),
+                                          ("cylinder_right", lin.cylinder_right))
+                          if c.stroke_dependent})
+    return v if lin == h else replace(v, hydraulics=lin)
 
 
 @dataclass
@@ -508,9 +541,16 @@ class NonlinearModel:
         return p_in, diss, stored
 
     def outputs(self, x, u):
-        """The mechanical outputs (:data:`hisride.mechanics.MECH_OUTPUTS`) at (x, u)."""
+        """The mechanical outputs (:data:`hisride.mechanics.MECH_OUTPUTS`) at (x, u):
+        (nouts,) for x (nstates,), u (4,); (nouts, N) for a record x (nstates, N),
+        u (4, N) (vectorised over samples)."""
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
+        if x.ndim == 2:
+            force = np.zeros((2, x.shape[1]))
+            for c, p in zip(self.circuits, self._pressure_records(x, u)):
+                self._add_port_forces(c, p, force)
+            return self.cm @ x[:self.nm] + self.dm[:, :4] @ u + self.dm[:, 4:6] @ force
         force = self._forces(x, u)
         full_u = np.concatenate([u, force, np.zeros(2)])
         return self.cm @ x[:self.nm] + self.dm @ full_u
@@ -527,17 +567,69 @@ class NonlinearModel:
         return force
 
     def port_pressures(self, x, u):
-        """{``p_<side>_<chamber>``: dynamic chamber pressure [Pa]} at (x, u)."""
-        y = self.cm @ x[:self.nm] + self.dm[:, :4] @ u
-        e = y[self.rows_e]
+        """{``p_<side>_<chamber>``: dynamic chamber pressure [Pa]} at (x, u).
+
+        ``x`` (nstates,) and ``u`` (4,) give floats; ``x`` (nstates, N) and
+        ``u`` (4, N), a record, give arrays (N,) (vectorised over samples).
+        """
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        if x.ndim == 1:
+            return {k: float(v[0]) for k, v in self.port_pressures(x[:, None], u[:, None]).items()}
         out = {}
-        at = self.nm
-        for circuit, c in zip(self.vehicle.hydraulics.circuits, self.circuits):
-            p, _, _ = self._state(c, x, at, e)
+        for circuit, c, p in zip(self.vehicle.hydraulics.circuits, self.circuits,
+                                 self._pressure_records(x, u)):
             for port, (node, *_rest) in zip(circuit.ports, c.ports):
-                out[f"p_{port.side}_{port.chamber}"] = float(p[node])
+                out[f"p_{port.side}_{port.chamber}"] = p[node]
+        return out
+
+    def _pressure_records(self, x, u) -> list:
+        """The dynamic node pressures (nd, N) [Pa] of each circuit over a record."""
+        e = self.cm[self.rows_e] @ x[:self.nm] + self.dm[self.rows_e][:, :4] @ u
+        out = []
+        at = self.nm
+        for c in self.circuits:
+            p = np.zeros((c.nd, x.shape[1]))
+            p[c.keep] = x[at:at + c.nd - 1] * self.units[at:at + c.nd - 1, None]
+            p[c.k] = self._eliminated_many(c, p, e)
+            out.append(p)
             at += c.nstates
         return out
+
+    def _eliminated_many(self, c, p, e):
+        """p_k (N,) of the eliminated node from volume conservation, for the
+        other nodes' pressures ``p`` (nd, N) and extensions ``e`` (2, N)
+        (:meth:`_eliminated` over a record: Newton when node k holds gas)."""
+        beta, k = self.beta, c.k
+
+        def volume(node, pn):
+            # delta_n(p_n, e) and d delta_n / d p_n
+            d, dd = c.cap[node] * pn, np.full_like(pn, c.cap[node])
+            for at_node, a, side, stroke, v0 in c.ports:
+                if at_node == node:
+                    d = d + (pn * (v0 + a * e[side]) / beta if stroke else 0.0)
+                    dd = dd + ((v0 + a * e[side]) / beta if stroke else 0.0)
+            for at_node, vm, pm, n in c.gas:
+                if at_node == node:
+                    big = pm + pn
+                    if np.any(big <= 0):
+                        raise FloatingPointError("gas pressure below zero")
+                    vg = vm * (pm / big) ** (1.0 / n)
+                    d, dd = d + vm - vg, dd + vg / (n * big)
+            return d, dd
+
+        target = -sum(a * e[side] for _, a, side, _, _ in c.ports)
+        for node in range(c.nd):
+            if node != k:
+                target = target - volume(node, p[node])[0]
+        pk = np.zeros(p.shape[1])
+        for _ in range(60 if any(g[0] == k for g in c.gas) else 1):
+            d, dd = volume(k, pk)
+            step = (d - target) / dd
+            pk = pk - step
+            if np.all(np.abs(step) <= 1e-13 * (np.abs(pk) + 1e-3)):
+                break
+        return pk
 
     def nlsys(self, name: str | None = None):
         """The model as a python-control ``nlsys`` (states, inputs and outputs named).
