@@ -71,6 +71,7 @@ def test_analytic_jacobian_matches_finite_differences(nl_model):
     n = nl_model.nstates
     for amp in (1e-3, 1e-1):
         x = rng.standard_normal(n) * amp
+        x[:nl_model.nm] *= 0.3       # strokes inside the chambers (the model refuses beyond)
         u = rng.standard_normal(4) * 1e-2
         f, jx, ju = nl_model.rhs(0.0, x, u, jac=True)
         fd = np.zeros_like(jx)

@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ModelError, ParameterError
 from ..hydraulics.rational import (FLOW_UNIT, PRESSURE_UNIT, check_orders, circuit_network,
                                    pipe_branches)
 from ..hydraulics.network import port_areas
@@ -226,10 +226,10 @@ class NonlinearModel:
             ports.append((pos[node], float(a), _SIDE[port.side], stroke,
                           cyl.volume(port.chamber)))
         gas = []
-        for node, acc in gas_at:
+        for node, acc in gas_at:            # already dynamic-node indices
             if acc.is_precharged:
-                cap[pos[node]] -= acc.capacitance
-                gas.append((pos[node], acc.mean_gas_volume, acc.pressure, acc.polytropic_index))
+                cap[node] -= acc.capacitance
+                gas.append((node, acc.mean_gas_volume, acc.pressure, acc.polytropic_index))
         if np.any(cap < -1e-12 * caps[dyn]):  # pragma: no cover - a bookkeeping error
             raise AssertionError("negative linear capacitance")
         cap = np.maximum(cap, 0.0)
@@ -267,6 +267,8 @@ class NonlinearModel:
         keep = np.array([i for i in range(dyn.size) if i != k], dtype=int)
         c = _Circuit(dyn.size, k, keep, cap, ports, gas, res, banks, alg, dyn, x_d, x_q,
                      dyn.size - 1 + nb)
+        # Newton's stop on p_k: V_m - V_gas loses n p_m eps of pressure to rounding
+        c.k_scale = max([g[2] for g in gas if g[0] == k], default=0.0)
         # the per-call matrices
         c.full_of_dyn = np.zeros((n, dyn.size))
         c.full_of_dyn[dyn, np.arange(dyn.size)] = 1.0
@@ -301,6 +303,9 @@ class NonlinearModel:
         for node, a, side, stroke, v0 in c.ports:
             if stroke:
                 vol = v0 + a * e[side]
+                if vol <= 0:
+                    raise ModelError(f"a stroke-dependent chamber is empty (extension "
+                                     f"{e[side]:.4g} m): outside the model")
                 delta[node] += p[node] * vol / beta
                 ddp[node] += vol / beta
                 dde[node, side] += a * p[node] / beta
@@ -341,7 +346,7 @@ class NonlinearModel:
             step = (delta[k] - target) / ddp[k]
             p[k] -= step
             delta, ddp, d2, dde = self._node_volumes(c, p, e)
-            if abs(step) <= 1e-13 * (abs(p[k]) + 1e-3):
+            if abs(step) <= 1e-12 * (abs(p[k]) + c.k_scale):
                 break
         return ddp, d2, dde, areas
 
@@ -606,14 +611,18 @@ class NonlinearModel:
             # delta_n(p_n, e) and d delta_n / d p_n
             d, dd = c.cap[node] * pn, np.full_like(pn, c.cap[node])
             for at_node, a, side, stroke, v0 in c.ports:
-                if at_node == node:
-                    d = d + (pn * (v0 + a * e[side]) / beta if stroke else 0.0)
-                    dd = dd + ((v0 + a * e[side]) / beta if stroke else 0.0)
+                if at_node == node and stroke:
+                    vol = v0 + a * e[side]
+                    if np.any(vol <= 0):
+                        raise ModelError("a stroke-dependent chamber is empty: outside the "
+                                         "model")
+                    d, dd = d + pn * vol / beta, dd + vol / beta
             for at_node, vm, pm, n in c.gas:
                 if at_node == node:
                     big = pm + pn
                     if np.any(big <= 0):
-                        raise FloatingPointError("gas pressure below zero")
+                        raise ModelError("an accumulator's gas pressure reached vacuum: "
+                                         "outside the model")
                     vg = vm * (pm / big) ** (1.0 / n)
                     d, dd = d + vm - vg, dd + vg / (n * big)
             return d, dd
@@ -627,7 +636,7 @@ class NonlinearModel:
             d, dd = volume(k, pk)
             step = (d - target) / dd
             pk = pk - step
-            if np.all(np.abs(step) <= 1e-13 * (np.abs(pk) + 1e-3)):
+            if np.all(np.abs(step) <= 1e-12 * (np.abs(pk) + c.k_scale)):
                 break
         return pk
 
@@ -656,7 +665,8 @@ def _gas_volume(p, vm, pm, n):
     """Gas volume V, d(nu)/dp = -dV/dp and its derivative, at dynamic pressure p."""
     big = pm + p
     if big <= 0:
-        raise FloatingPointError("gas pressure below zero")
+        raise ModelError(f"an accumulator's gas pressure reached vacuum (dynamic pressure "
+                         f"{p:.4g} Pa, static {pm:.4g} Pa): outside the model")
     vg = vm * (pm / big) ** (1.0 / n)
     dnu = vg / (n * big)
     d2nu = -dnu * (1.0 + 1.0 / n) / big

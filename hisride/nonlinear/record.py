@@ -189,7 +189,8 @@ def ride_record(v: Vehicle, road: Road, speed: float, duration: float,
                 rng: np.random.Generator, model: str = "nonlinear", fs: float = 1000.0,
                 event: str | RoadInput | None = None, event_start: float = 0.5,
                 warmup: float | None = None, band_hz=(0.0, 20.0), smooth: bool = False,
-                progress: bool = False, chunk_s: float = 5.0) -> RideRecord:
+                progress: bool = False, chunk_s: float = 5.0,
+                max_step: float | None = None) -> RideRecord:
     """Drive ``v`` over a seeded random road (and an optional event).
 
     Parameters
@@ -226,6 +227,12 @@ def ride_record(v: Vehicle, road: Road, speed: float, duration: float,
         A progress bar (tqdm) over the pieces of the integration.
     chunk_s : float
         Piece length of the integration [s] (the state carries over).
+    max_step : float, optional
+        Longest integration step [s] (:func:`hisride.nonlinear.simulate`;
+        default 1 ms, whose error in the ride band is ~1e-4 but which shifts
+        the lightly damped fluid resonances at 220-250 Hz by ~8 %: pass
+        2.5e-4 when peaks of the accelerations, which hold that content,
+        matter).
 
     Returns
     -------
@@ -280,7 +287,8 @@ def ride_record(v: Vehicle, road: Road, speed: float, duration: float,
     xs, x0 = [], None
     start = time.perf_counter()
     for a, b in zip(cuts[:-1], cuts[1:]):
-        piece = simulate(nl, Shifted(road_in, a), float(b - a), fs=fs, x0=x0, outputs=False)
+        piece = simulate(nl, Shifted(road_in, a), float(b - a), fs=fs, x0=x0, outputs=False,
+                         max_step=max_step)
         xs.append(piece.x if not xs else piece.x[:, 1:])
         x0 = piece.x[:, -1]
         if bar is not None:

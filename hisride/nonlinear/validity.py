@@ -215,7 +215,7 @@ def validity_map(v: Vehicle, classes="ABCDE", speeds=(10.0, 20.0, 30.0), seeds=(
                         recs[name].append(rec.rms())
                 lin_q = rms_quadrature(lin_car, road, s, band)
                 eq_q = rms_quadrature(eq_car, road, s, band)
-            except (HisrideError, FloatingPointError, ArithmeticError) as err:
+            except (HisrideError, ArithmeticError) as err:
                 failures[cell] = f"{type(err).__name__}: {err}"
                 if progress is not None:
                     progress(f"class {c} at {s:g} m/s: failed ({failures[cell]})")
