@@ -8,6 +8,12 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+try:  # pin BLAS also if it was loaded before the environment took effect
+    from threadpoolctl import threadpool_limits
+    BLAS_LIMIT = threadpool_limits(1)
+except ImportError:  # pragma: no cover - optional
+    BLAS_LIMIT = None
+
 
 def median_time(fn, repeat: int = 30, warmup: int = 2) -> float:
     """Median wall time of ``fn()`` [s] over ``repeat`` runs after ``warmup`` runs."""

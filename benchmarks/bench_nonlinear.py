@@ -34,12 +34,6 @@ from pathlib import Path  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import np  # noqa: E402
 
-try:  # pin BLAS also if it was loaded before the environment took effect
-    from threadpoolctl import threadpool_limits
-    _LIMIT = threadpool_limits(1)
-except ImportError:  # pragma: no cover - optional
-    _LIMIT = None
-
 import control  # noqa: E402
 
 import hisride  # noqa: E402

@@ -35,12 +35,6 @@ from pathlib import Path  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import median_time, np  # noqa: E402
 
-try:  # pin BLAS also if it was loaded before the environment took effect
-    from threadpoolctl import threadpool_limits
-    _LIMIT = threadpool_limits(1)
-except ImportError:  # pragma: no cover - optional
-    _LIMIT = None
-
 import hisride  # noqa: E402
 from hisride.ride import ride_system, rms_h2  # noqa: E402
 from hisride.sweep import batch  # noqa: E402

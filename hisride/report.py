@@ -307,7 +307,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         from .report_handling import handling_files
         from .report_nonlinear import nonlinear_files
         # the handling section reports once (roll) or three times (with yaw)
-        steps = 8 + {0: 0, 2: 1}.get(len(handling_files(v)), 3) + 2 * len(nonlinear_files(v))
+        steps = 7 + {0: 0, 2: 1}.get(len(handling_files(v)), 3) + 2 * len(nonlinear_files(v))
         progress = _Progress(steps, quiet)
         fl = fleet(v)
         missing = missing_equivalents(fl)

@@ -2,6 +2,7 @@
 import csv
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -108,7 +109,9 @@ def test_index_is_self_contained_and_reads_from_numbers(report_dir):
 def test_report_progress_and_quiet(tmp_path, capsys):
     assert main(["report", "--out", str(tmp_path / "r"), "--speeds", "15"]) == 0
     err = capsys.readouterr().err
-    assert "[1/8]" in err and "[8/8]" in err
+    # every step counted: the seven of the study and the handling section's one
+    steps = re.findall(r"\[(\d+)/(\d+)\]", err)
+    assert [int(k) for k, _ in steps] == list(range(1, 9)) and {t for _, t in steps} == {"8"}
     assert (tmp_path / "r" / "psd_15ms.png").exists()
     # a previous report is replaced as a whole: its psd_15ms.png goes
     assert main(["report", "--out", str(tmp_path / "r"), "--speeds", "12.5", "--quiet"]) == 0

@@ -26,6 +26,11 @@ Newton; a stage that does not converge even so is an error, never NaN).
 The road's work and the dissipation are the method's own quadrature,
 h ((1 - gamma) P(X_1) + gamma P(X_2)).
 
+The kernels take the model's inputs, 4 (the road: xi_l, xi_r, xidot_l,
+xidot_r) or 5 (and a lateral model's a_y [m/s^2], whose column of the
+mechanics, and its load's power a_y Q . Ydot and energies, are separate
+fields used only then, so the ride model's arithmetic is unchanged).
+
 Notes
 -----
 The step.  :func:`hisride.nonlinear.simulate` divides the output step into
@@ -92,11 +97,15 @@ _FLOAT = (
     "am",          # (nm, nm) mechanics x_m' = am x_m + bm [u; F]
     "bm",          # (nm, 6)
     "cee",         # (4, nm) rows e_l, e_r, edot_l, edot_r of the outputs on x_m
-    "dee",         # (4, 4) ... on u
-    "cpow",        # (6, nm) rows y_wl, y_wr, ydot_wl, ydot_wr, ydot, thetadot on x_m
-    "dpow",        # (6, 4) ... on u
+    "dee",         # (4, 4) ... on the road inputs u[:4]
+    "cpow",        # (8, nm) rows y_wl, y_wr, ydot_wl, ydot_wr, ydot, thetadot, y, theta on x_m
+    "dpow",        # (8, 4) ... on u[:4]
     "corner",      # (5, 2) k_t, c_t, k_s, c_s, m_u of the left and right corners
     "body",        # (2,) m_s, I
+    # a lateral model's a_y = u[4] (zeros in a ride model): its column of the
+    # mechanics (nm,), of cee's rows (4,) and of cpow's (8,); the body loads'
+    # (3, 4): Q, diag dM, diag dK over the DOFs y_wl, y_wr, y, theta
+    "bay", "deay", "dpay", "load",
     "beta",        # (1,) bulk modulus [Pa]
     "units",       # (ns,) state units
     "cap",         # (nd,) linear capacitance of each dynamic node [m^3/Pa]
@@ -111,7 +120,7 @@ _FLOAT = (
     "bank_l", "bank_r",                        # (nb,)
 )
 _INT = (
-    "dims",        # nm, ns, nd, npq, nr, nc, np, ng
+    "dims",        # nm, ns, nd, npq, nr, nc, np, ng, nu (4 or 5 inputs)
     "circ_lo", "circ_hi", "circ_k", "circ_newton",   # (nc,) node range, eliminated node,
                                                      # Newton needed (gas at it)
     "port_node", "port_side",                  # (np,)
@@ -126,8 +135,8 @@ _WORK = (
     "pq", "ddp", "d2", "dde", "dpr", "qr", "dq", "infl", "force", "eed", "lin", "pk", "ypow",
     "dpq", "ddpr", "dinfl", "dforce",
 )
-(F_AM, F_BM, F_CEE, F_DEE, F_CPOW, F_DPOW, F_CORNER, F_BODY, F_BETA, F_UNITS, F_CAP, F_SAB,
- F_PA, F_CIRC_AREA, F_CIRC_VM, F_PORT_A, F_PORT_STROKE, F_PORT_V0, F_GAS_VM, F_GAS_PM,
+(F_AM, F_BM, F_CEE, F_DEE, F_CPOW, F_DPOW, F_CORNER, F_BODY, F_BAY, F_DEAY, F_DPAY, F_LOAD,
+ F_BETA, F_UNITS, F_CAP, F_SAB, F_PA, F_CIRC_AREA, F_CIRC_VM, F_PORT_A, F_PORT_STROKE, F_PORT_V0, F_GAS_VM, F_GAS_PM,
  F_GAS_N, F_MR_V, F_MD_V, F_MI_V, F_MQ_V, F_R0, F_KQ, F_BANK_L, F_BANK_R) = range(len(_FLOAT))
 (I_DIMS, I_CIRC_LO, I_CIRC_HI, I_CIRC_K, I_CIRC_NEWTON, I_PORT_NODE, I_PORT_SIDE, I_GAS_NODE,
  I_GAS_PTR, I_NODE_CIRC, I_PQ_STATE, I_MR_R, I_MR_C, I_MD_R, I_MD_C, I_MI_R, I_MI_C, I_MQ_R,
@@ -151,7 +160,8 @@ def _arrays(model: NonlinearModel) -> dict:
     v = model.vehicle
     ix = {n: i for i, n in enumerate(MECH_OUTPUTS)}
     rows_ee = list(model.rows_e) + list(model.rows_ed)
-    rows_pow = [ix[n] for n in ("y_wl", "y_wr", "ydot_wl", "ydot_wr", "ydot", "thetadot")]
+    rows_pow = [ix[n] for n in ("y_wl", "y_wr", "ydot_wl", "ydot_wr", "ydot", "thetadot", "y",
+                                "theta")]
     corners = (v.left, v.right)
     corner = np.array([[getattr(c, a) for c in corners] for a in
                        ("tyre_stiffness", "tyre_damping", "spring_stiffness", "damper",
@@ -211,16 +221,29 @@ def _arrays(model: NonlinearModel) -> dict:
         n0, b0, r_0 = n0 + nd, b0 + nb, r_0 + nr
     port = np.array(ports, dtype=float).reshape(-1, 5)
     gasa = np.array(sorted(gas), dtype=float).reshape(-1, 4)
+    nu = model.ninputs
+    if nu not in (4, 5):  # pragma: no cover - the model has 4 or 5 inputs
+        raise AssertionError("the kernels take 4 or 5 inputs")
+    bay, deay, dpay = np.zeros(model.nm), np.zeros(4), np.zeros(len(rows_pow))
+    load = np.zeros((3, 4))
+    if nu == 5:
+        bay, deay, dpay = model.bu[:, 4], model.du[rows_ee, 4], model.du[rows_pow, 4]
+        ld = model.loads
+        if ld.mass.shape != (4, 4) or np.any(ld.mass != np.diag(np.diag(ld.mass))) or \
+                np.any(ld.stiffness != np.diag(np.diag(ld.stiffness))):  # pragma: no cover
+            raise AssertionError("the half-car's body loads add diagonal dM and dK")
+        load = np.array([ld.forcing[:, 0], np.diag(ld.mass), np.diag(ld.stiffness)])
     out = dict(
         am=model.am, bm=model.bm[:, :6], cee=model.cm[rows_ee], dee=model.dm[rows_ee][:, :4],
         cpow=model.cm[rows_pow], dpow=model.dm[rows_pow][:, :4], corner=corner,
-        body=np.array([v.body.mass, v.body.roll_inertia]), beta=np.array([beta]),
+        body=np.array([v.body.mass, v.body.roll_inertia]), bay=bay, deay=deay, dpay=dpay,
+        load=load, beta=np.array([beta]),
         units=model.units, cap=cap, sab=sab, pa=pa, circ_area=np.array(area).reshape(-1, 2),
         circ_vm=np.array(vmk), port_a=port[:, 2], port_stroke=port[:, 3], port_v0=port[:, 4],
         gas_vm=gasa[:, 1], gas_pm=gasa[:, 2], gas_n=gasa[:, 3],
         r0=np.array(r0), kq=np.array(kq), bank_l=np.array(bl), bank_r=np.array(br),
         dims=np.array([model.nm, model.nstates, nd_tot, npq, nr_tot, len(circuits),
-                       len(port), len(gasa)]),
+                       len(port), len(gasa), nu]),
         circ_lo=lo, circ_hi=hi, circ_k=kk, circ_newton=newton,
         port_node=port[:, 0], port_side=port[:, 1], gas_node=gasa[:, 0],
         gas_ptr=np.searchsorted(gasa[:, 0], np.arange(nd_tot + 1)),
@@ -237,7 +260,7 @@ def _pack(arrays: dict):
     dims = arrays["dims"]
     nm, ns, nd, npq, nr, nc = (int(x) for x in dims[:6])
     work = dict(pq=npq, ddp=nd, d2=nd, dde=2 * nd, dpr=nr, qr=nr, dq=nr, infl=nd, force=2,
-                eed=4, lin=nd, pk=nc, ypow=6, dpq=npq * ns, ddpr=nr * ns, dinfl=nd * ns,
+                eed=4, lin=nd, pk=nc, ypow=8, dpq=npq * ns, ddpr=nr * ns, dinfl=nd * ns,
                 dforce=2 * ns)
     fl = [np.ravel(np.asarray(arrays[k], dtype=np.float64)) for k in _FLOAT]
     it = [np.ravel(np.asarray(arrays[k], dtype=np.int64)) for k in _INT]
@@ -283,6 +306,12 @@ def _dims(I):  # noqa: E741
 
 
 @nb.njit(**_JIT, inline="always")
+def _nu(I):  # noqa: E741
+    """The number of inputs: 4 (the road) or 5 (and a_y)."""
+    return I[I[_I0 + I_DIMS] + 8]
+
+
+@nb.njit(**_JIT, inline="always")
 def _gas(F, I, n, pn):  # noqa: E741
     """(nu, d nu/dp, d2 nu/dp2, ok) of the gas springs at node ``n`` at pressure
     ``pn`` [Pa]: nu = V_m - V the fluid volume they took in; not ok at vacuum."""
@@ -322,6 +351,10 @@ def _pressures(F, I, W, x, u):  # noqa: E741
         for j in range(4):
             a += F[odee + s * 4 + j] * u[j]
         W[weed + s] = a
+    if _nu(I) > 4:
+        odeay = _fo(I, F_DEAY)
+        for s in range(4):
+            W[weed + s] += F[odeay + s] * u[4]
     e0, e1 = W[weed], W[weed + 1]
     beta = F[_fo(I, F_BETA)]
     # delta_n = lin_n p_n + nu_n(p_n), lin the capacitance and the stroke chambers
@@ -484,6 +517,10 @@ def _rhs(F, I, W, x, u, f):  # noqa: E741
         for j in range(4):
             acc += F[obm + i * 6 + j] * u[j]
         f[i] = acc + F[obm + i * 6 + 4] * W[wf] + F[obm + i * 6 + 5] * W[wf + 1]
+    if _nu(I) > 4:
+        obay = _fo(I, F_BAY)
+        for i in range(nm):
+            f[i] += F[obay + i] * u[4]
     total = 0.0
     for i in range(ns):
         total += f[i]
@@ -619,13 +656,16 @@ def _power(F, I, W, x, u, stored):  # noqa: E741
     """(P_in, P_diss, E_stored) [W, W, J] at (x, u), after :func:`_rhs` at the
     same point (E_stored 0 unless ``stored``), as :meth:`NonlinearModel.power`."""
     nm, ns, nd, npq, nr, nc, npt, ng = _dims(I)
+    lateral = _nu(I) > 4
     ocp, odp, wy = _fo(I, F_CPOW), _fo(I, F_DPOW), _wo(I, W_YPOW)
-    for r in range(6):
+    for r in range(8 if lateral else 6):
         a = 0.0
         for j in range(nm):
             a += F[ocp + r * nm + j] * x[j]
         for j in range(4):
             a += F[odp + r * 4 + j] * u[j]
+        if lateral:
+            a += F[_fo(I, F_DPAY) + r] * u[4]
         W[wy + r] = a
     oc, weed = _fo(I, F_CORNER), _wo(I, W_EED)
     p_in = 0.0
@@ -647,6 +687,15 @@ def _power(F, I, W, x, u, stored):  # noqa: E741
         q = W[wpq + nd + b]
         diss += F[obr + b] * q * q
         energy += 0.5 * F[obl + b] * q * q
+    # a_y's inertial load Q a_y on the DOFs (rates: ypow rows 2-5; DOFs rows 0, 1, 6, 7)
+    # and the loads' roll inertia and gravity stiffness
+    if lateral:
+        old = _fo(I, F_LOAD)
+        for k in range(4):
+            rate = W[wy + 2 + k]
+            dof = W[wy + (k if k < 2 else 4 + k)]
+            p_in += F[old + k] * u[4] * rate
+            energy += 0.5 * (F[old + 4 + k] * rate * rate + F[old + 8 + k] * dof * dof)
     if not stored:
         return p_in, diss, 0.0
     ob = _fo(I, F_BODY)
@@ -678,18 +727,19 @@ def _power(F, I, W, x, u, stored):  # noqa: E741
 
 @nb.njit(**_JIT)
 def _many(F, I, W, x, u, what, out):  # noqa: E741
-    """Per sample (columns of ``x`` (ns, N), ``u`` (4, N)): ``what`` 0 the strut
+    """Per sample (columns of ``x`` (ns, N), ``u`` (nu, N)): ``what`` 0 the strut
     forces into ``out`` (2, N), 1 (P_in, P_diss, E_stored) into ``out`` (3, N).
     Returns the first sample outside the model, or -1."""
     ns = x.shape[0]
     xi = np.empty(ns)
-    ui = np.empty(4)
+    nu = u.shape[0]
+    ui = np.empty(nu)
     f = np.empty(ns)
     wf = _wo(I, W_FORCE)
     for i in range(x.shape[1]):
         for j in range(ns):
             xi[j] = x[j, i]
-        for j in range(4):
+        for j in range(nu):
             ui[j] = u[j, i]
         if what == 0:
             if not _pressures(F, I, W, xi, ui):
@@ -915,13 +965,14 @@ def _integrate(F, I, x0, hs, u0, u1, u2, out_at, rtol, atol, energy, theta_refre
     f = np.empty(n)
     dx = np.empty(n)
     isc = np.empty(n)
-    ua = np.empty(4)
-    ub = np.empty(4)
+    nu = u0.size
+    ua = np.empty(nu)
+    ub = np.empty(nu)
     jx = np.empty((n, n))
     minv = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
     state = np.array([-1.0, 1.0, 0.0])
-    for j in range(4):
+    for j in range(nu):
         ua[j] = u0[j]
     xlast[:] = x
     if not _rhs(F, I, W, x, ua, K) or not _jac(F, I, W, x, ua, jx):
@@ -936,7 +987,7 @@ def _integrate(F, I, x0, hs, u0, u1, u2, out_at, rtol, atol, energy, theta_refre
         xs[:, out_at[0]] = x
     for i in range(hs.size):
         h = hs[i]
-        for j in range(4):
+        for j in range(nu):
             ua[j] = u1[j, i]
             ub[j] = u2[j, i]
         # quadratic through x_{n-1}, x_n with slope K at x_n (after a first step)
@@ -1006,13 +1057,15 @@ class FastModel:
         The named arrays (physical units; ``units`` converts to the model's
         state units), as packed into the kernels' buffers.
     nstates : int
+    ninputs : int
+        The model's inputs: 4 (the road) or 5 (and a_y, a lateral model).
     """
 
     def __init__(self, model: NonlinearModel):
         if not isinstance(model, NonlinearModel):
             raise ParameterError("model", model, "must be a hisride.nonlinear.NonlinearModel")
-        self.nstates, self.nm = model.nstates, model.nm
-        self._cm, self._dm = model.cm, model.dm
+        self.nstates, self.nm, self.ninputs = model.nstates, model.nm, model.ninputs
+        self._cm, self._dm, self._du = model.cm, model.dm, model.du
         self.arrays = _arrays(model)
         self._F, self._I, self._nwork = _pack(self.arrays)
         self._W = np.zeros(self._nwork)
@@ -1020,9 +1073,9 @@ class FastModel:
     def _xu(self, x, u):
         x = np.ascontiguousarray(x, dtype=float)
         u = np.ascontiguousarray(u, dtype=float)
-        if x.shape != (self.nstates,) or u.shape != (4,):
+        if x.shape != (self.nstates,) or u.shape != (self.ninputs,):
             raise ParameterError("x, u", (x.shape, u.shape),
-                                 f"must have shapes ({self.nstates},) and (4,)")
+                                 f"must have shapes ({self.nstates},) and ({self.ninputs},)")
         # the gas Newton starts from 0 as the model's: a result independent of history
         self._W[:] = 0.0
         return x, u
@@ -1055,9 +1108,9 @@ class FastModel:
     def _per_sample(self, x, u, what, width):
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
-        if x.ndim != 2 or x.shape[0] != self.nstates or u.shape != (4, x.shape[1]):
+        if x.ndim != 2 or x.shape[0] != self.nstates or u.shape != (self.ninputs, x.shape[1]):
             raise ParameterError("x, u", (x.shape, u.shape),
-                                 f"must have shapes ({self.nstates}, N) and (4, N)")
+                                 f"must have shapes ({self.nstates}, N) and ({self.ninputs}, N)")
         out = np.empty((width, x.shape[1]))
         self._W[:] = 0.0
         bad = _many(self._F, self._I, self._W, np.ascontiguousarray(x), np.ascontiguousarray(u),
@@ -1068,17 +1121,18 @@ class FastModel:
         return out
 
     def forces(self, x, u) -> np.ndarray:
-        """Strut forces (2, N) [N] at the columns of ``x`` (nstates, N) and ``u`` (4, N)."""
+        """Strut forces (2, N) [N] at the columns of ``x`` (nstates, N) and ``u``
+        (ninputs, N)."""
         return self._per_sample(x, u, 0, 2)
 
     def outputs(self, x, u) -> np.ndarray:
-        """The mechanical outputs (20, N) (:data:`hisride.mechanics.MECH_OUTPUTS`) at
+        """The mechanical outputs (nouts, N) (:attr:`NonlinearModel.mech_outputs`) at
         the columns of ``x`` and ``u``, as :meth:`NonlinearModel.outputs` (linear in
-        the mechanical states, the road and the strut forces)."""
+        the mechanical states, the inputs and the strut forces)."""
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         force = self.forces(x, u)
-        return self._cm @ x[:self.nm] + self._dm[:, :4] @ u + self._dm[:, 4:6] @ force
+        return self._cm @ x[:self.nm] + self._du @ u + self._dm[:, 4:6] @ force
 
     def power(self, x, u) -> np.ndarray:
         """(P_in, P_diss, E_stored) (3, N) [W, W, J] at the columns of ``x`` and
@@ -1127,9 +1181,10 @@ def integrate(fast: FastModel, x0, hs, u0, u1, u2, out_at, nout, rtol=1e-5, atol
     hs : ndarray (N,)
         Step sizes [s]; equal steps should be bit-equal ((I - gamma h J)^-1
         is kept while h stays the same).
-    u0 : ndarray (4,)
-        Input at the start [m, m, m/s, m/s].
-    u1, u2 : ndarray (4, N)
+    u0 : ndarray (ninputs,)
+        Input at the start [m, m, m/s, m/s (, m/s^2)]: :attr:`FastModel.ninputs`
+        rows, the model's :attr:`~NonlinearModel.input_labels`.
+    u1, u2 : ndarray (ninputs, N)
         Inputs at the first stage (t_i + gamma h_i) and at the end of each step
         (its left limit where the input jumps).
     out_at : ndarray (N + 1,) of int
@@ -1166,6 +1221,15 @@ def integrate(fast: FastModel, x0, hs, u0, u1, u2, out_at, nout, rtol=1e-5, atol
     failed : int
         Index of the failing step, or -1.
     """
+    hs = np.ascontiguousarray(hs, dtype=float)
+    u0, u1, u2 = (np.ascontiguousarray(a, dtype=float) for a in (u0, u1, u2))
+    nu = fast.ninputs
+    if u0.shape != (nu,) or u1.shape != (nu, hs.size) or u2.shape != (nu, hs.size) or \
+            np.shape(x0) != (fast.nstates,) or np.shape(out_at) != (hs.size + 1,):
+        raise ParameterError("x0, u0, u1, u2, out_at",
+                             (np.shape(x0), u0.shape, u1.shape, u2.shape, np.shape(out_at)),
+                             f"must have shapes ({fast.nstates},), ({nu},), ({nu}, N), "
+                             f"({nu}, N) and (N + 1,) for N = {hs.size} steps")
     xs = np.zeros((fast.nstates, nout))
     ws = np.zeros((2, nout))
     xlast = np.zeros(fast.nstates)
@@ -1188,8 +1252,8 @@ def warm_up(fast: FastModel) -> None:
     """Compile (or load from numba's cache) every kernel a simulation calls:
     one step of :func:`integrate` with energy, the per-sample kernels."""
     n = fast.nstates
-    u = np.zeros((4, 1))
-    integrate(fast, np.zeros(n), np.array([1e-4]), np.zeros(4), u, u, np.array([0, 1]), 2,
-              energy=True)
+    u = np.zeros((fast.ninputs, 1))
+    integrate(fast, np.zeros(n), np.array([1e-4]), np.zeros(fast.ninputs), u, u,
+              np.array([0, 1]), 2, energy=True)
     fast.power(np.zeros((n, 1)), u)
     fast.forces(np.zeros((n, 1)), u)

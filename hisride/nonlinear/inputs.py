@@ -1,9 +1,14 @@
-"""Road inputs for the nonlinear model: u(t) = [xi_l, xi_r, xidot_l, xidot_r].
+"""Road inputs for the nonlinear model: u(t) = [xi_l, xi_r, xidot_l, xidot_r];
+lateral inputs a_y(t) for its lateral form (``NonlinearModel(v, lateral=True)``).
 
-Every input gives consistent heights and rates (xidot = d xi / dt exactly),
-so the road's work on the tyres is the work of the heights the tyres see,
-and lists its ``breakpoints`` (times where the rate jumps) for the solver to
-stop at.
+Every road input gives consistent heights and rates (xidot = d xi / dt
+exactly), so the road's work on the tyres is the work of the heights the
+tyres see, and lists its ``breakpoints`` (times where the rate jumps) for
+the solver to stop at.  A :class:`LateralInput` gives the body's lateral
+acceleration a_y [m/s^2] (ISO 8855: > 0 a left turn) and its breakpoints
+(where it, or its rate, jumps); :func:`hisride.nonlinear.simulate` takes one
+beside the road (``lateral=``) and samples it like the road, as the fifth
+input row.
 """
 
 from __future__ import annotations
@@ -14,7 +19,8 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["RoadInput", "SineInput", "ProfileInput", "Bump", "Shifted", "Sum", "random_road"]
+__all__ = ["RoadInput", "SineInput", "ProfileInput", "Bump", "Shifted", "Sum", "random_road",
+           "LateralInput", "LateralStep"]
 
 
 def _finite(name, value, positive=False):
@@ -166,3 +172,87 @@ def random_road(v, road, speed: float, duration: float, rng: np.random.Generator
     t = np.append(t, duration)
     xi = np.hstack([xi, xi[:, :1]])
     return ProfileInput(t, xi)
+
+
+class LateralInput:
+    """Base class of lateral inputs: ``a_y(t)`` -> float [m/s^2].
+
+    ``left=True`` asks for the left limit at a breakpoint (the value just
+    before a jump); elsewhere it changes nothing.
+    """
+
+    breakpoints: tuple = ()
+
+    def __call__(self, t: float, left: bool = False) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def many(self, t) -> np.ndarray:
+        """a_y at each time of ``t`` [m/s^2]: shape (n,)."""
+        return np.array([self(float(s)) for s in np.atleast_1d(t)])
+
+
+class LateralStep(LateralInput):
+    """A step, or a ramp over ``rise`` seconds, of lateral acceleration.
+
+    a_y(t) = 0 before ``start``, ``a_y`` from ``start + rise`` on, linear in
+    between (``rise`` > 0); with ``rise`` = 0 a step, a_y from ``start`` on
+    (right-continuous).
+
+    Parameters
+    ----------
+    a_y : float
+        Final lateral acceleration [m/s^2] (> 0 a left turn; 0.3 g =
+        0.3 * :data:`hisride.car.loads.GRAVITY`).
+    start : float
+        Time the step or ramp begins [s].
+    rise : float
+        Ramp time [s], >= 0.
+
+    Attributes
+    ----------
+    breakpoints : tuple of float
+        ``(start,)`` for a step, ``(start, start + rise)`` for a ramp [s].
+    """
+
+    def __init__(self, a_y: float, start: float = 0.0, rise: float = 0.0):
+        self.a_y = _finite("a_y", a_y)
+        self.start = _finite("start", start)
+        self.rise = _finite("rise", rise)
+        if self.rise < 0:
+            raise ParameterError("rise", rise, "must be >= 0 [s] (0: a step)")
+        self.end = self.start + self.rise
+        self.breakpoints = (self.start,) if self.rise == 0 else (self.start, self.end)
+
+    def __call__(self, t, left=False):
+        if self.rise == 0:
+            on = t > self.start if left else t >= self.start
+            return self.a_y if on else 0.0
+        return self.a_y * min(max((t - self.start) / self.rise, 0.0), 1.0)
+
+    def many(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if self.rise == 0:
+            return np.where(t >= self.start, self.a_y, 0.0)
+        return self.a_y * np.clip((t - self.start) / self.rise, 0.0, 1.0)
+
+
+class _WithLateral(RoadInput):
+    """A road input and a lateral one as the 5 inputs of a lateral model:
+    u(t) = [xi_l, xi_r, xidot_l, xidot_r, a_y] (``road`` None: a flat road;
+    ``lateral`` None: a_y = 0)."""
+
+    def __init__(self, road, lateral):
+        self.road, self.lateral = road, lateral
+        self.breakpoints = tuple(sorted(set(() if road is None else road.breakpoints)
+                                        | set(() if lateral is None else lateral.breakpoints)))
+
+    def __call__(self, t, left=False):
+        xi = np.zeros(4) if self.road is None else self.road(t)
+        ay = 0.0 if self.lateral is None else self.lateral(t, left)
+        return np.append(xi, ay)
+
+    def many(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        xi = np.zeros((4, t.size)) if self.road is None else self.road.many(t)
+        ay = np.zeros(t.size) if self.lateral is None else self.lateral.many(t)
+        return np.vstack([xi, ay[None, :]])

@@ -26,6 +26,14 @@ gives the pressure of the node the LTI model eliminates (the same one) from
 the others.  States are those of :func:`hisride.lti` in the same order and
 units (mechanical states, node pressures in MPa, branch flows in 1e-4 m^3/s),
 so with every element linear f(x, u) = A x + B u of the LTI model.
+
+With ``lateral=True`` the mechanics are the handling model's
+(:mod:`hisride.car.loads`, acceleration form): the body rolls about the roll
+axis (I_x + m_s h_r^2), gravity softens roll by m_s g h_r, and the lateral
+acceleration a_y [m/s^2] (ISO 8855: a_y > 0 a left turn) is a fifth input,
+loading the body with the roll moment m_s h_r a_y and the wheels with the
+couple of the roll centre and the unsprung masses.  The network, the laws,
+the states and their units are unchanged.
 """
 
 from __future__ import annotations
@@ -43,9 +51,14 @@ from ..mechanics import MECH_OUTPUTS, mechanical_block
 from ..params import Accumulator, Branch, OrificeValve, Pipe, Valve, Vehicle
 from ..vehicle import check_vehicle
 
-__all__ = ["NonlinearModel", "example_car", "linearised", "ROAD_INPUTS"]
+__all__ = ["NonlinearModel", "example_car", "linearised", "ROAD_INPUTS", "LATERAL_INPUT"]
 
 ROAD_INPUTS = ("xi_l", "xi_r", "xidot_l", "xidot_r")
+#: The input a lateral model (``NonlinearModel(v, lateral=True)``) adds after
+#: :data:`ROAD_INPUTS`: the body's lateral acceleration [m/s^2].
+LATERAL_INPUT = "a_y"
+_RATES = ("ydot_wl", "ydot_wr", "ydot", "thetadot")
+_DOFS = ("y_wl", "y_wr", "y", "theta")
 _SIDE = {"left": 0, "right": 1}
 
 
@@ -155,17 +168,38 @@ class NonlinearModel:
         (default): the order :func:`hisride.lti` chooses (:func:`hisride.order.lti_order`).
     band_hz : (float, float)
         Band of the automatic order.
+    lateral : bool
+        False (default): the ride model, inputs the road.  True: the handling
+        mechanics of :mod:`hisride.car.loads` (module docstring; needs
+        ``body.cg_height`` and both corners' ``roll_centre_height``), and the
+        lateral acceleration a_y [m/s^2] as a fifth input.
 
     Attributes
     ----------
     state_labels, input_labels : list of str
-        As :func:`hisride.lti` (inputs ``xi_l, xi_r, xidot_l, xidot_r``).
-    nstates : int
+        As :func:`hisride.lti` (inputs ``xi_l, xi_r, xidot_l, xidot_r``
+        [m, m, m/s, m/s], then ``a_y`` [m/s^2] with ``lateral``).
+    mech_outputs : list of str
+        :data:`hisride.mechanics.MECH_OUTPUTS`, then ``load_transfer_axle``
+        [N] (half the difference of the dynamic tyre loads, right - left)
+        with ``lateral``.
+    nstates, ninputs : int
+    lateral : bool
+    loads : hisride.car.loads.BodyLoads or None
+        The body loads of the lateral model (None without ``lateral``).
+
+    Raises
+    ------
+    ParameterError
+        ``lateral=True`` on a car without ``body.cg_height`` or a corner's
+        ``roll_centre_height`` (the field is named).
     """
 
     def __init__(self, v: Vehicle, branches=None, segments=None, orders=None,
-                 band_hz=(0.0, 20.0)):
+                 band_hz=(0.0, 20.0), lateral: bool = False):
         from ..statespace import _check_order
+        if not isinstance(lateral, (bool, np.bool_)):
+            raise ParameterError("lateral", lateral, "must be True or False")
         v = check_vehicle(v)
         if v.hydraulics is None:
             raise ParameterError("v", v.name, "must be an HIS car (a conventional car is "
@@ -182,9 +216,20 @@ class NonlinearModel:
         hyd = v.hydraulics
         self.beta = hyd.fluid.bulk_modulus
         orders = check_orders(hyd, orders)
-        mech = mechanical_block(v)
+        self.lateral = bool(lateral)
+        if self.lateral:
+            mech, self.loads = _lateral_block(v)
+        else:
+            mech, self.loads = mechanical_block(v), None
         self.am, self.bm = np.asarray(mech.A), np.asarray(mech.B)
         self.cm, self.dm = np.asarray(mech.C), np.asarray(mech.D)
+        # the columns of the model's inputs u in the mechanics' (the strut
+        # forces are columns 4:6): bu u, du u their share of x_m' and y
+        if self.lateral:
+            cols = [0, 1, 2, 3, list(mech.input_labels).index(LATERAL_INPUT)]
+            self.bu, self.du = self.bm[:, cols], self.dm[:, cols]
+        else:
+            self.bu, self.du = self.bm[:, :4], self.dm[:, :4]
         ix = {n: i for i, n in enumerate(MECH_OUTPUTS)}
         self.rows_e = [ix["e_l"], ix["e_r"]]
         self.rows_ed = [ix["edot_l"], ix["edot_r"]]
@@ -199,8 +244,10 @@ class NonlinearModel:
         self.state_labels = ["mech_" + s for s in mech.state_labels] + [
             f"his_{c.name}_{kind}{i}" for c, cc in zip(hyd.circuits, self.circuits)
             for kind, idx in (("p", cc.keep), ("q", range(len(cc.banks)))) for i in idx]
-        self.input_labels = list(ROAD_INPUTS)
-        self.mech_outputs = list(MECH_OUTPUTS)
+        self.input_labels = list(ROAD_INPUTS) + ([LATERAL_INPUT] if self.lateral else [])
+        self.ninputs = len(self.input_labels)
+        self.mech_outputs = list(MECH_OUTPUTS) + (list(mech.output_labels[len(MECH_OUTPUTS):])
+                                                  if self.lateral else [])
         self.linear = all(not r[3] for c in self.circuits for r in c.res) and \
             not any(c.gas for c in self.circuits) and \
             not any(p[3] for c in self.circuits for p in c.ports)
@@ -378,9 +425,9 @@ class NonlinearModel:
         """Flow Q [m^3/s] through every resistor of :attr:`resistors` at (x, u),
         from R_0 Q + K Q |Q| = Delta p (and dQ/dx, dQ/du with ``jac``)."""
         x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        u = self._input(u)
         nm = self.nm
-        y = self.cm @ x[:nm] + self.dm[:, :4] @ u
+        y = self.cm @ x[:nm] + self.du @ u
         e = y[self.rows_e]
         flows, dx, du = [], [], []
         at = nm
@@ -396,7 +443,7 @@ class NonlinearModel:
                 rows[:, at:at + c.nstates] = (dqr @ dfull_dz) * self.units[at:at + c.nstates]
                 rows[:, :nm] = dqr @ dfull_de @ self.cm[self.rows_e]
                 dx.append(rows)
-                du.append(dqr @ dfull_de @ self.dm[self.rows_e][:, :4])
+                du.append(dqr @ dfull_de @ self.du[self.rows_e])
             at += c.nstates
         if not jac:
             return np.concatenate(flows)
@@ -406,25 +453,26 @@ class NonlinearModel:
     def rhs(self, t, x, u, jac=False):
         """f(x, u) (and its Jacobians df/dx, df/du with ``jac``).
 
-        ``u`` = [xi_l, xi_r, xidot_l, xidot_r] [m, m/s]; ``x`` in the units of
+        ``u`` = [xi_l, xi_r, xidot_l, xidot_r] [m, m/s] (then a_y [m/s^2] in a
+        lateral model: :attr:`input_labels`); ``x`` in the units of
         :attr:`state_labels` (those of :func:`hisride.lti`).
         """
         x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        u = self._input(u)
         nm = self.nm
         xm = x[:nm]
-        y = self.cm @ xm + self.dm[:, :4] @ u
+        y = self.cm @ xm + self.du @ u
         e, ed = y[self.rows_e], y[self.rows_ed]
         force = np.zeros(2)
         out = np.empty_like(x)
         if jac:
             jx = np.zeros((x.size, x.size))
-            ju = np.zeros((x.size, 4))
+            ju = np.zeros((x.size, self.ninputs))
             dF_dx = np.zeros((2, x.size))
             de_dxm = self.cm[self.rows_e]
             ded_dxm = self.cm[self.rows_ed]
-            ded_du = self.dm[self.rows_ed][:, :4]
-            de_du = self.dm[self.rows_e][:, :4]
+            ded_du = self.du[self.rows_ed]
+            de_du = self.du[self.rows_e]
         at = nm
         for c in self.circuits:
             ns = c.nstates
@@ -484,11 +532,11 @@ class NonlinearModel:
                 dF_dx[:, :nm] += dF_e @ de_dxm
                 ju[:nm] += self.bm[:, 4:6] @ (dF_e @ de_du)
             at += ns
-        out[:nm] = self.am @ xm + self.bm[:, :4] @ u + self.bm[:, 4:6] @ force
+        out[:nm] = self.am @ xm + self.bu @ u + self.bm[:, 4:6] @ force
         if jac:
             jx[:nm] += self.bm[:, 4:6] @ dF_dx
             jx[:nm, :nm] += self.am
-            ju[:nm] += self.bm[:, :4]
+            ju[:nm] += self.bu
             return out, jx, ju
         return out
 
@@ -501,16 +549,22 @@ class NonlinearModel:
         """(P_in, P_dissipated, E_stored) [W, W, J] at (x, u).
 
         P_in is the road's power on the tyres (tyre force times road
-        velocity); the dissipation sums the tyre and strut dampers, the valves
-        (Delta p Q) and the pipe branches (R q^2); the stored energy the
-        kinetic, the springs', the tyres', the fluid inertia, the node
-        compressibility (incl. stroke chambers) and the gas.
+        velocity) and, in a lateral model, the power of the inertial load of
+        a_y on the body and the wheels, a_y Q . Ydot (Q the generalised
+        force per unit a_y of :class:`hisride.car.loads.BodyLoads`, Ydot the
+        rates of y_wl, y_wr, y, theta); the dissipation sums the tyre and
+        strut dampers, the valves (Delta p Q) and the pipe branches (R q^2);
+        the stored energy the kinetic, the springs', the tyres', the fluid
+        inertia, the node compressibility (incl. stroke chambers) and the gas,
+        and in a lateral model the roll about the roll axis, 1/2 m_s (h_r
+        thetadot)^2, and gravity's (negative) roll stiffness, -1/2 m_s g h_r
+        theta^2 (the loads' dM and dK).
         """
         v = self.vehicle
         x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        u = self._input(u)
         nm = self.nm
-        y = self.cm @ x[:nm] + self.dm[:, :4] @ u
+        y = self.cm @ x[:nm] + self.du @ u
         ix = {n: i for i, n in enumerate(MECH_OUTPUTS)}
         yw = y[[ix["y_wl"], ix["y_wr"]]]
         ywd = y[[ix["ydot_wl"], ix["ydot_wr"]]]
@@ -521,13 +575,19 @@ class NonlinearModel:
         ks = np.array([c.spring_stiffness for c in corners])
         cs = np.array([c.damper for c in corners])
         mu = np.array([c.unsprung_mass for c in corners])
-        xi, xid = u[:2], u[2:]
+        xi, xid = u[:2], u[2:4]
         ft = kt * (xi - yw) + ct * (xid - ywd)
         p_in = float(ft @ xid)
         diss = float(ct @ (xid - ywd) ** 2 + cs @ ed ** 2)
         stored = 0.5 * float(kt @ (xi - yw) ** 2 + ks @ e ** 2 + mu @ ywd ** 2)
         stored += 0.5 * (v.body.mass * y[ix["ydot"]] ** 2
                          + v.body.roll_inertia * y[ix["thetadot"]] ** 2)
+        if self.loads is not None:
+            rates = y[[ix[n] for n in _RATES]]
+            dofs = y[[ix[n] for n in _DOFS]]
+            p_in += float(u[4] * (self.loads.forcing[:, 0] @ rates))
+            stored += 0.5 * float(rates @ self.loads.mass @ rates
+                                  + dofs @ self.loads.stiffness @ dofs)
         at = nm
         for c in self.circuits:
             ns = c.nstates
@@ -546,22 +606,30 @@ class NonlinearModel:
         return p_in, diss, stored
 
     def outputs(self, x, u):
-        """The mechanical outputs (:data:`hisride.mechanics.MECH_OUTPUTS`) at (x, u):
-        (nouts,) for x (nstates,), u (4,); (nouts, N) for a record x (nstates, N),
-        u (4, N) (vectorised over samples)."""
+        """The mechanical outputs (:attr:`mech_outputs`) at (x, u): (nouts,) for
+        x (nstates,), u (ninputs,); (nouts, N) for a record x (nstates, N),
+        u (ninputs, N) (vectorised over samples)."""
         x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        u = self._input(u)
         if x.ndim == 2:
             force = np.zeros((2, x.shape[1]))
             for c, p in zip(self.circuits, self._pressure_records(x, u)):
                 self._add_port_forces(c, p, force)
-            return self.cm @ x[:self.nm] + self.dm[:, :4] @ u + self.dm[:, 4:6] @ force
+            return self.cm @ x[:self.nm] + self.du @ u + self.dm[:, 4:6] @ force
         force = self._forces(x, u)
-        full_u = np.concatenate([u, force, np.zeros(2)])
+        full_u = np.concatenate([u[:4], force, np.zeros(2), u[4:]])
         return self.cm @ x[:self.nm] + self.dm @ full_u
 
+    def _input(self, u) -> np.ndarray:
+        """``u`` as floats, checked to hold :attr:`ninputs` rows."""
+        u = np.asarray(u, dtype=float)
+        if u.ndim not in (1, 2) or u.shape[0] != self.ninputs:
+            raise ParameterError("u", u.shape, f"must hold the model's {self.ninputs} inputs "
+                                 f"({', '.join(self.input_labels)}) in its first axis")
+        return u
+
     def _forces(self, x, u):
-        y = self.cm @ x[:self.nm] + self.dm[:, :4] @ u
+        y = self.cm @ x[:self.nm] + self.du @ u
         e = y[self.rows_e]
         force = np.zeros(2)
         at = self.nm
@@ -574,11 +642,12 @@ class NonlinearModel:
     def port_pressures(self, x, u):
         """{``p_<side>_<chamber>``: dynamic chamber pressure [Pa]} at (x, u).
 
-        ``x`` (nstates,) and ``u`` (4,) give floats; ``x`` (nstates, N) and
-        ``u`` (4, N), a record, give arrays (N,) (vectorised over samples).
+        ``x`` (nstates,) and ``u`` (ninputs,) give floats; ``x`` (nstates, N)
+        and ``u`` (ninputs, N), a record, give arrays (N,) (vectorised over
+        samples).
         """
         x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        u = self._input(u)
         if x.ndim == 1:
             return {k: float(v[0]) for k, v in self.port_pressures(x[:, None], u[:, None]).items()}
         out = {}
@@ -590,7 +659,7 @@ class NonlinearModel:
 
     def _pressure_records(self, x, u) -> list:
         """The dynamic node pressures (nd, N) [Pa] of each circuit over a record."""
-        e = self.cm[self.rows_e] @ x[:self.nm] + self.dm[self.rows_e][:, :4] @ u
+        e = self.cm[self.rows_e] @ x[:self.nm] + self.du[self.rows_e] @ u
         out = []
         at = self.nm
         for c in self.circuits:
@@ -643,7 +712,7 @@ class NonlinearModel:
     def nlsys(self, name: str | None = None):
         """The model as a python-control ``nlsys`` (states, inputs and outputs named).
 
-        Outputs: :data:`hisride.mechanics.MECH_OUTPUTS`.
+        Inputs :attr:`input_labels`, outputs :attr:`mech_outputs`.
         """
         import control
         from ..params import safe_name
@@ -652,6 +721,33 @@ class NonlinearModel:
             lambda t, x, u, params: self.outputs(x, u),
             inputs=self.input_labels, outputs=self.mech_outputs, states=self.state_labels,
             name=safe_name(name or self.vehicle.name))
+
+
+def _lateral_block(v: Vehicle):
+    """The handling mechanics of the half-car ``v`` (:func:`hisride.mechanics.mechanical_block`
+    with the body loads of :func:`hisride.car.loads.body_loads`, acceleration
+    form: inputs ... then ``a_y``) and the loads."""
+    from ..car.loads import body_loads
+    from ..car.params import Car, from_vehicle
+    from ..car.statespace import Names
+    from ..car.statespace import mechanical_block as corner_block
+    from ..mechanics import DOFS
+    if v.body.cg_height is None:
+        raise ParameterError("body.cg_height", None,
+                             "must be given for the lateral model (lateral=True): the height "
+                             "of the body's centre of mass above the ground [m], e.g. 0.55")
+    for side in ("left", "right"):
+        if getattr(v, side).roll_centre_height is None:
+            raise ParameterError(f"{side}.roll_centre_height", None,
+                                 "must be given for the lateral model (lateral=True): the "
+                                 "height of the axle's roll centre above the ground [m], "
+                                 "e.g. 0.05")
+    full = from_vehicle(v)
+    car = Car("layout", full.body, full.corners)       # the mechanics: no hydraulics
+    loads = body_loads(car)
+    names = Names(DOFS, _RATES, ("l", "r"), ("left", "right"), ("ydot_bl", "ydot_br"),
+                  ("bounce_acc", "roll_acc"))
+    return corner_block(car, "mech", names, loads=loads), loads
 
 
 def _orifice(dp, r0, k):

@@ -11,6 +11,13 @@ explicit method would be limited by them: both paths are implicit.
 * ``method="Radau"`` or ``"BDF"``: ``scipy.integrate.solve_ivp`` with error
   control and the model's analytic Jacobian, stopping at every breakpoint;
   the reference, some 1e3 times slower.
+
+A lateral model (``NonlinearModel(v, lateral=True)``) takes a fifth input,
+the lateral acceleration a_y [m/s^2]: ``simulate(model, road, duration,
+lateral=LateralStep(0.3 * GRAVITY))`` samples it like the road (its
+breakpoints are step boundaries, or ``solve_ivp`` stops, as the road's;
+``road=None`` is a flat road).  Without ``lateral`` a lateral model sees
+a_y = 0.
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import ModelError, ParameterError
 from .fast import DEFAULT_STEP
-from .inputs import RoadInput
+from .inputs import LateralInput, RoadInput, _WithLateral
 from .model import NonlinearModel
 
 __all__ = ["simulate", "NonlinearResult"]
@@ -39,13 +46,18 @@ class NonlinearResult:
     t : ndarray (n,)
     x : ndarray (nstates, n)
         States (units of :attr:`NonlinearModel.state_labels`).
-    u : ndarray (4, n)
-        Road input [m, m, m/s, m/s].
+    u : ndarray (ninputs, n)
+        Input [m, m, m/s, m/s]: the road, then a_y [m/s^2] for a lateral
+        model (:attr:`NonlinearModel.input_labels`).
     outputs : dict of ndarray (n,)
-        The mechanical outputs (:data:`hisride.mechanics.MECH_OUTPUTS`).
+        The mechanical outputs (:attr:`NonlinearModel.mech_outputs`:
+        :data:`hisride.mechanics.MECH_OUTPUTS`, and ``load_transfer_axle`` [N]
+        for a lateral model).
     work_in, dissipated, stored : ndarray (n,) or None
-        With ``energy=True``: the road's work on the tyres since t[0], the
-        energy dissipated since t[0], and the stored energy [J].
+        With ``energy=True``: the work of the inputs since t[0] (the road's on
+        the tyres, and a_y's inertial load's on a lateral model:
+        :meth:`NonlinearModel.power`), the energy dissipated since t[0], and
+        the stored energy [J].
     elapsed_s : float
         Wall time of the simulation [s] (input sampling, integration, outputs
         and energy; the fast path's one-off numba compilation excluded, see
@@ -85,16 +97,18 @@ class NonlinearResult:
         return abs(gap) / max(abs(self.work_in[-1]), 1e-300)
 
 
-def simulate(model: NonlinearModel, road: RoadInput, duration: float, fs: float = 1000.0,
-             x0=None, method: str = "fast", rtol: float | None = None,
+def simulate(model: NonlinearModel, road: RoadInput | None, duration: float,
+             fs: float = 1000.0, x0=None, method: str = "fast", rtol: float | None = None,
              atol: float | None = None, energy: bool = False, outputs: bool = True,
-             max_step: float | None = None) -> NonlinearResult:
+             max_step: float | None = None,
+             lateral: LateralInput | None = None) -> NonlinearResult:
     """Integrate ``model`` under ``road`` over [0, duration], output at ``fs``.
 
     Parameters
     ----------
     model : NonlinearModel
-    road : RoadInput
+    road : RoadInput or None
+        The road; None a flat one (a lateral model only).
     duration : float
         [s], > 0.
     fs : float
@@ -129,6 +143,10 @@ def simulate(model: NonlinearModel, road: RoadInput, duration: float, fs: float 
         (the method is of order 2; the module notes of
         :mod:`hisride.nonlinear.fast` give the accuracy).  ``solve_ivp``:
         unbounded by default.
+    lateral : LateralInput, optional
+        The lateral acceleration a_y(t) [m/s^2] of a lateral model
+        (``NonlinearModel(v, lateral=True)``), e.g. :class:`LateralStep`;
+        default a_y = 0.  Its breakpoints join the road's.
 
     Raises
     ------
@@ -140,8 +158,20 @@ def simulate(model: NonlinearModel, road: RoadInput, duration: float, fs: float 
     """
     if not isinstance(model, NonlinearModel):
         raise ParameterError("model", model, "must be a hisride.nonlinear.NonlinearModel")
-    if not isinstance(road, RoadInput):
-        raise ParameterError("road", road, "must be a hisride.nonlinear.RoadInput")
+    if model.ninputs == 4:
+        if lateral is not None:
+            raise ParameterError("lateral", lateral, "needs a lateral model, "
+                                 "NonlinearModel(v, lateral=True)")
+        if not isinstance(road, RoadInput):
+            raise ParameterError("road", road, "must be a hisride.nonlinear.RoadInput")
+    else:
+        if road is not None and not isinstance(road, RoadInput):
+            raise ParameterError("road", road, "must be a hisride.nonlinear.RoadInput or None "
+                                 "(a flat road)")
+        if lateral is not None and not isinstance(lateral, LateralInput):
+            raise ParameterError("lateral", lateral, "must be a hisride.nonlinear.LateralInput "
+                                 "(e.g. LateralStep) or None")
+        road = _WithLateral(road, lateral)
     if method not in ("fast", "Radau", "BDF"):
         raise ParameterError("method", method, "must be 'fast', 'Radau' or 'BDF' (implicit)")
     for name, value in (("duration", duration), ("fs", fs)):
@@ -277,8 +307,17 @@ def _simulate_ivp(model, road, duration, t_out, x0, method, rtol, atol, energy, 
     n = model.nstates
     extra = 2 if energy else 0
 
+    # a lateral input's left limit at the end of each piece (a step's value
+    # before it), its value from the piece's start on
+    end = [0.0]
+    if isinstance(road, _WithLateral):
+        def source(t):
+            return road(t, left=t >= end[0])
+    else:
+        source = road
+
     def fun(t, x):
-        u = road(t)
+        u = source(t)
         f = model.rhs(t, x[:n], u)
         if not energy:
             return f
@@ -286,7 +325,7 @@ def _simulate_ivp(model, road, duration, t_out, x0, method, rtol, atol, energy, 
         return np.concatenate([f, [p_in, diss]])
 
     def jac(t, x):
-        j = model.jacobian(t, x[:n], road(t))
+        j = model.jacobian(t, x[:n], source(t))
         if not energy:
             return j
         out = np.zeros((n + 2, n + 2))
@@ -302,6 +341,7 @@ def _simulate_ivp(model, road, duration, t_out, x0, method, rtol, atol, energy, 
         inside = t_out[((t_out >= a) if not ts else (t_out > a)) & (t_out <= b)]
         # end every piece exactly at b, a sample or not, to start the next from it
         on_b = bool(inside.size) and inside[-1] == b
+        end[0] = b
         sol = solve_ivp(fun, (a, b), state, method=method, jac=jac, rtol=rtol, atol=atol,
                         t_eval=inside if on_b else np.append(inside, b), dense_output=False,
                         max_step=max_step)
