@@ -359,6 +359,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         filters = _filter_summary(road, v.body.track_width)
         lines = reading(quad.values, speeds, d, "HIS car" if v.is_his else "car",
                         ("left",) if v.is_symmetric else ("left", "right"), missing)
+        lines += nonlinear.findings()
         warn = [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
                 for n, why in missing.items()]
         agree = method_agreement(quad, h2)

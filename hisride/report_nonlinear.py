@@ -42,6 +42,25 @@ class NonlinearSection:
     figures: list = field(default_factory=list)
     linear: dict = field(default_factory=dict)
 
+    def findings(self) -> list:
+        """Lines for the report's Findings (none for a linear car)."""
+        if not self.results:
+            return []
+        rms = self.results["equivalent_linear"]["rms"]
+        ratio = {s: per["bounce_acc_wk"] / self.linear[s]["bounce_acc_wk"] - 1
+                 for s, per in rms.items()}
+        change = ", ".join(f"{100 * r:+.1f} % at {s} m/s" for s, r in ratio.items())
+        vm = self.results["validity_map"]
+        cells = [c for c, v in vm["cells"].items() if "failed" not in v]
+        held = {m: len(vm["within"][m]["bounce_acc_wk"]) for m in ("linear", "equivalent")}
+        return [f"Nonlinear elements: every number above is the car linearised at rest; with "
+                f"its orifices at their equivalent-linear resistances for this road the "
+                f"weighted bounce acceleration changes by {change}. On ISO 8608 roads the "
+                f"linear model holds weighted bounce acceleration within "
+                f"{100 * vm['tolerance']:g} % of the nonlinear simulation in {held['linear']} "
+                f"of {len(cells)} cells of the validity map, the equivalent-linear one in "
+                f"{held['equivalent']}."]
+
     def write(self, doc) -> None:
         if not self.results:
             return

@@ -169,5 +169,7 @@ def test_report_has_the_validity_section(car, tmp_path, monkeypatch):
     assert eq > 1.1 * lin          # orifices stiffen on the average road
     md = (tmp_path / "rep" / "index.md").read_text()
     assert "Nonlinear elements: where the linear answers hold" in md
+    finding = next(x for x in res["reading"] if x.startswith("Nonlinear elements"))
+    assert "of 2 cells" in finding
     # a linear car gets no section
     assert rn.nonlinear_files(hisride.typical()) == ()
