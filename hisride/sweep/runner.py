@@ -228,14 +228,22 @@ def _one_thread():
 
 
 def _run_chunk(spec: SweepSpec, k: int, size: int, evaluator):
-    """The task: chunk ``k``'s designs generated here, evaluated, as a table."""
+    """The task: chunk ``k``'s designs generated here, evaluated, and encoded as
+    the bytes of its Parquet part, with its row count.  The encoding runs on
+    the worker so that the client, which shares the machine with the workers
+    on an embedded cluster, only writes bytes."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
     start = k * size
     stop = min(spec.n_designs, start + size)
     values = designs(spec, start, stop)
     with _one_thread(), np.errstate(all="ignore"):
         res = evaluator(spec.base(), spec.paths, values, spec.speeds, spec.outputs,
                         spec.band_hz, spec.road)
-    return k, _arrow_table(spec, start, values, res)
+    table = _arrow_table(spec, start, values, res)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    return k, table.num_rows, sink.getvalue().to_pybytes()
 
 
 def read_results(out):
@@ -616,7 +624,6 @@ def _progress(total, initial, enabled):
 def _compute(client, threads, spec, d, todo, size, evaluator, bar) -> int:
     """Run the chunks ``todo`` (at most a few per worker in flight), writing each
     part as it arrives; returns the designs computed."""
-    import pyarrow.parquet as pq
     from dask.distributed import as_completed
     pending = iter(todo)
     window = max(4, 2 * threads)
@@ -638,17 +645,17 @@ def _compute(client, threads, spec, d, todo, size, evaluator, bar) -> int:
     for fut in ac:
         k = where.pop(fut.key)
         try:
-            got, table = fut.result()
+            got, rows, part = fut.result()
         except Exception as err:   # the task failed on every retry (a bug, or no memory)
             first, last = k * size, min(spec.n_designs, (k + 1) * size) - 1
             raise ModelError(f"chunk {k} (designs {first}-{last}) failed after 2 retries: "
                              f"{type(err).__name__}: {' '.join(str(err).split())}; the chunks "
                              "written are kept, rerun with --resume") from None
         fut.release()
-        _atomic(_part(d, got), lambda tmp, t=table: pq.write_table(t, tmp))
-        computed += table.num_rows
-        bar.update(table.num_rows)
-        del table
+        _atomic(_part(d, got), lambda tmp, b=part: Path(tmp).write_bytes(b))
+        computed += rows
+        bar.update(rows)
+        del part
         k = next(pending, None)
         if k is not None:
             submit(k)
