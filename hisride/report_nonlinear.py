@@ -79,12 +79,23 @@ class NonlinearSection:
         vm = self.results["validity_map"]
         doc.p(f"Validity map: {len(vm['seeds'])} seeded records of {vm['duration_s']:g} s per "
               "cell; error = mean over seeds of RMS(model) / RMS(nonlinear) - 1 on the same "
-              f"road. Cells within {100 * vm['tolerance']:g} %:")
+              "road (results.json also holds the standard errors and the tables' quadrature "
+              "values against the Monte-Carlo mean):")
+        keys = list(vm["within"]["linear"])
+        rows = []
+        for cell, v in vm["cells"].items():
+            if "failed" in v:
+                rows.append([cell] + ["failed"] * len(keys))
+                continue
+            lin, eq = v["linear"], v["equivalent"]
+            rows.append([cell] + [f"{100 * lin[k]:+.1f} % / {100 * eq[k]:+.1f} %" for k in keys])
+        doc.table(["class@speed"] + [f"{k}: linear / equivalent-linear" for k in keys], rows)
         rows = []
         for model in ("linear", "equivalent"):
             for k, cells in vm["within"][model].items():
                 rows.append(("linear" if model == "linear" else "equivalent-linear", k,
                              ", ".join(cells) or "none"))
+        doc.p(f"Cells within {100 * vm['tolerance']:g} %:")
         doc.table(["model", "signal", "class@speed within tolerance"], rows)
         failed = {c: v["failed"] for c, v in vm["cells"].items() if "failed" in v}
         for c, why in failed.items():

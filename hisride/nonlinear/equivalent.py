@@ -80,10 +80,12 @@ class EquivalentLinear:
     band_hz: tuple
 
     def as_dict(self) -> dict:
-        return {"iterations": self.iterations, "residual": self.residuals[-1] if self.residuals
-                else 0.0, "valves": {p: {"sigma_q": self.sigma_q[p], "resistance": self.resistance[p],
-                                         "laminar_resistance": self.laminar[p]}
-                                     for p in self.sigma_q}}
+        """JSON form: iterations, the last residual, and per valve path its
+        sigma_q [m^3/s], resistance R_eq and laminar_resistance R_0 [Pa s/m^3]."""
+        valves = {p: {"sigma_q": self.sigma_q[p], "resistance": self.resistance[p],
+                      "laminar_resistance": self.laminar[p]} for p in self.sigma_q}
+        return {"iterations": self.iterations,
+                "residual": self.residuals[-1] if self.residuals else 0.0, "valves": valves}
 
 
 def _orifices(v: Vehicle) -> dict:

@@ -126,7 +126,8 @@ class Bump(RoadInput):
         arg = k * (t - self.start)
         on = (t > self.start) & (t < self.end)
         a = self.height * self.tracks[:, None]
-        return np.vstack([a * np.where(on, np.sin(arg), 0.0), a * k * np.where(on, np.cos(arg), 0.0)])
+        return np.vstack([a * np.where(on, np.sin(arg), 0.0),
+                          a * k * np.where(on, np.cos(arg), 0.0)])
 
 
 class Shifted(RoadInput):
