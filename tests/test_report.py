@@ -190,7 +190,8 @@ def test_vehicle_write_and_show(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("script", ["paper_figures.py", "h2_rms.py", "bode_comparison.py",
-                                    "design_sweep.py", "full_car.py", "handling.py", pytest.param(
+                                    "design_sweep.py", "full_car.py", "handling.py",
+                                    "nonlinear.py", pytest.param(
                                         "active_suspension.py", marks=[pytest.mark.slow,
                                         pytest.mark.skipif(not os.environ.get("HISRIDE_SLOW"),
                                                            reason="40 s; HISRIDE_SLOW=1 runs "
