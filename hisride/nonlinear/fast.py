@@ -312,6 +312,19 @@ def _nu(I):  # noqa: E741
 
 
 @nb.njit(**_JIT, inline="always")
+def _rows_times(I, F, W, kr, kc, kv, wscale, wdst, wsrc, ns):  # noqa: E741
+    """W[dst] += M W[src] for the sparse triplets (kr, kc, kv) of M, rows of
+    ``ns`` (the Jacobian's columns); with ``wscale`` >= 0 each entry of M is
+    scaled by W[wscale + its column] (e.g. a resistor's dQ/d Delta p)."""
+    o_r, o_c, o_v = _io(I, kr), _io(I, kc), _fo(I, kv)
+    for t in range(o_c - o_r):
+        r, c = I[o_r + t], I[o_c + t]
+        v = F[o_v + t] * (W[wscale + c] if wscale >= 0 else 1.0)
+        for j in range(ns):
+            W[wdst + r * ns + j] += v * W[wsrc + c * ns + j]
+
+
+@nb.njit(**_JIT, inline="always")
 def _gas(F, I, n, pn):  # noqa: E741
     """(nu, d nu/dp, d2 nu/dp2, ok) of the gas springs at node ``n`` at pressure
     ``pn`` [Pa]: nu = V_m - V the fluid volume they took in; not ok at vacuum."""
@@ -446,9 +459,7 @@ def _flows(F, I, W):  # noqa: E741
                                  _wo(I, W_INFL))
     for r in range(nr):
         W[wdpr + r] = 0.0
-    orr, orc, orv = _io(I, I_MR_R), _io(I, I_MR_C), _fo(I, F_MR_V)
-    for t in range(_io(I, I_MR_C) - orr):
-        W[wdpr + I[orr + t]] += F[orv + t] * W[wpq + I[orc + t]]
+    _rows_times(I, F, W, I_MR_R, I_MR_C, F_MR_V, -1, wdpr, wpq, 1)
     or0, okq = _fo(I, F_R0), _fo(I, F_KQ)
     for r in range(nr):
         r0, dp = F[or0 + r], W[wdpr + r]
@@ -457,12 +468,8 @@ def _flows(F, I, W):  # noqa: E741
         W[wdq + r] = 1.0 / root        # dQ/d(Delta p) = 1 / (R0 + 2 K |Q|)
     for n in range(nd):
         W[winf + n] = 0.0
-    odr, odc, odv = _io(I, I_MD_R), _io(I, I_MD_C), _fo(I, F_MD_V)
-    for t in range(odc - odr):
-        W[winf + I[odr + t]] += F[odv + t] * W[wqr + I[odc + t]]
-    oir, oic, oiv = _io(I, I_MI_R), _io(I, I_MI_C), _fo(I, F_MI_V)
-    for t in range(oic - oir):
-        W[winf + I[oir + t]] += F[oiv + t] * W[wpq + I[oic + t]]
+    _rows_times(I, F, W, I_MD_R, I_MD_C, F_MD_V, -1, winf, wqr, 1)
+    _rows_times(I, F, W, I_MI_R, I_MI_C, F_MI_V, -1, winf, wpq, 1)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -570,25 +577,12 @@ def _jac(F, I, W, x, u, jx):  # noqa: E741
     wddpr = _wo(I, W_DDPR)
     for i in range(nr * ns):
         W[wddpr + i] = 0.0
-    orr, orc, orv = _io(I, I_MR_R), _io(I, I_MR_C), _fo(I, F_MR_V)
-    for t in range(orc - orr):
-        r, c, v = I[orr + t], I[orc + t], F[orv + t]
-        for j in range(ns):
-            W[wddpr + r * ns + j] += v * W[wdpq + c * ns + j]
+    _rows_times(I, F, W, I_MR_R, I_MR_C, F_MR_V, -1, wddpr, wdpq, ns)
     wdinf = _wo(I, W_DINFL)
     for i in range(nd * ns):
         W[wdinf + i] = 0.0
-    odr, odc, odv = _io(I, I_MD_R), _io(I, I_MD_C), _fo(I, F_MD_V)
-    for t in range(odc - odr):
-        r, c = I[odr + t], I[odc + t]
-        v = F[odv + t] * W[wdq + c]
-        for j in range(ns):
-            W[wdinf + r * ns + j] += v * W[wddpr + c * ns + j]
-    oir, oic, oiv = _io(I, I_MI_R), _io(I, I_MI_C), _fo(I, F_MI_V)
-    for t in range(oic - oir):
-        r, c, v = I[oir + t], I[oic + t], F[oiv + t]
-        for j in range(ns):
-            W[wdinf + r * ns + j] += v * W[wdpq + c * ns + j]
+    _rows_times(I, F, W, I_MD_R, I_MD_C, F_MD_V, wdq, wdinf, wddpr, ns)
+    _rows_times(I, F, W, I_MI_R, I_MI_C, F_MI_V, -1, wdinf, wdpq, ns)
     for i in range(ns):
         for j in range(ns):
             jx[i, j] = 0.0
@@ -804,6 +798,21 @@ def _invert(a, piv):
 
 
 @nb.njit(**_JIT, inline="always")
+def _update(X, f, dx, base, gh, minv, isc, n):
+    """One Newton update of a stage, X += M^-1 (base + gh f - X) with f = f(X)
+    given; returns the update's RMS norm scaled by ``isc``."""
+    for i in range(n):
+        f[i] = base[i] + gh * f[i] - X[i]
+    _apply(minv, f, dx)
+    acc = 0.0
+    for i in range(n):
+        X[i] += dx[i]
+        r = dx[i] * isc[i]
+        acc += r * r
+    return math.sqrt(acc / n)
+
+
+@nb.njit(**_JIT, inline="always")
 def _apply(a, b, out):
     """out = a b."""
     n = a.shape[0]
@@ -845,15 +854,7 @@ def _newton(F, I, W, X, base, u, gh, minv, isc, f, dx, eta0, kappa, maxit):  # n
     for it in range(maxit):
         if not _rhs(F, I, W, X, u, f):
             return 2, eta, theta, it + 1
-        for i in range(n):
-            f[i] = base[i] + gh * f[i] - X[i]
-        _apply(minv, f, dx)
-        acc = 0.0
-        for i in range(n):
-            X[i] += dx[i]
-            r = dx[i] * isc[i]
-            acc += r * r
-        norm = math.sqrt(acc / n)
+        norm = _update(X, f, dx, base, gh, minv, isc, n)
         if not math.isfinite(norm):
             return 2, eta, theta, it + 1
         if norm == 0.0:
@@ -923,15 +924,7 @@ def _stage(F, I, W, X, guess, base, u, h, jx, minv, piv, isc, f, dx, state, stat
             break
         stats[0] += 1
         stats[2] += 1
-        for i in range(n):
-            f[i] = base[i] + gh * f[i] - X[i]
-        _apply(minv, f, dx)
-        acc = 0.0
-        for i in range(n):
-            X[i] += dx[i]
-            r = dx[i] * isc[i]
-            acc += r * r
-        if math.sqrt(acc / n) <= 0.1 * kappa:
+        if _update(X, f, dx, base, gh, minv, isc, n) <= 0.1 * kappa:
             stats[4] = max(stats[4], it + 1)
             stats[9] += 1
             state[0] = h
