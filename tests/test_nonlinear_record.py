@@ -173,3 +173,15 @@ def test_report_has_the_validity_section(car, tmp_path, monkeypatch):
     assert "of 2 cells" in finding
     # a linear car gets no section
     assert rn.nonlinear_files(hisride.typical()) == ()
+
+
+def test_pieces_on_any_sample_grid(car):
+    """An odd rate and piece length: the record has its samples, and cutting
+    the integration into pieces (the state carried over) changes nothing but
+    the Newton iterations' rounding."""
+    kw = dict(model="nonlinear", fs=1234.5, warmup=0.31)
+    one = ride_record(car, Road(), 20.0, 1.3, np.random.default_rng(4), chunk_s=10.0, **kw)
+    cut = ride_record(car, Road(), 20.0, 1.3, np.random.default_rng(4), chunk_s=0.37, **kw)
+    assert one.t.size == cut.t.size == round(1.3 * 1234.5)
+    for k, y in one.outputs.items():
+        assert np.max(np.abs(cut.outputs[k] - y)) <= 1e-4 * np.max(np.abs(y)), k

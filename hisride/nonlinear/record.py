@@ -266,6 +266,7 @@ def ride_record(v: Vehicle, road: Road, speed: float, duration: float,
     # the periodic road, its last `warmup` seconds first
     n = int(round(duration * fs))
     nw = int(round(warmup * fs))
+    warmup = nw / fs                       # on the sample grid, as the pieces below
     t, xi, _ = profiles(road, v.body.track_width, speed, duration, fs, rng, band[1])
     if smooth:
         xi = np.zeros_like(xi)
@@ -279,20 +280,24 @@ def ride_record(v: Vehicle, road: Road, speed: float, duration: float,
         parts.append(Shifted(bump, -warmup))
     road_in = parts[0] if len(parts) == 1 else Sum(*parts)
     total = (nw + n) / fs
-    cuts = np.unique(np.append(np.arange(0.0, total, chunk_s), total))
+    # pieces of whole samples, so that every piece's last sample is the next one's first
+    step = max(1, int(round(chunk_s * fs)))
+    cuts = np.unique(np.append(np.arange(0, nw + n, step), nw + n))
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=total, unit="s", desc=f"simulate {model}", leave=False)
     xs, x0 = [], None
     start = time.perf_counter()
-    for a, b in zip(cuts[:-1], cuts[1:]):
-        piece = simulate(nl, Shifted(road_in, a), float(b - a), fs=fs, x0=x0, outputs=False,
-                         max_step=max_step)
+    for ka, kb in zip(cuts[:-1], cuts[1:]):
+        piece = simulate(nl, Shifted(road_in, ka / fs), (kb - ka) / fs, fs=fs, x0=x0,
+                         outputs=False, max_step=max_step)
+        if piece.x.shape[1] != kb - ka + 1:     # pragma: no cover - a grid bookkeeping error
+            raise AssertionError("a piece of the record has the wrong number of samples")
         xs.append(piece.x if not xs else piece.x[:, 1:])
         x0 = piece.x[:, -1]
         if bar is not None:
-            bar.update(float(b - a))
+            bar.update((kb - ka) / fs)
     elapsed = time.perf_counter() - start
     if bar is not None:
         bar.close()
