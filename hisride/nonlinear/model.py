@@ -341,18 +341,20 @@ class NonlinearModel:
 
     # --------------------------------------------------------------- pressures
     def _node_volumes(self, c, p, e):
-        """delta_n, d delta/dp, d2 delta/dp2, d delta/de (2,) per dynamic node."""
+        """delta_n, d delta/dp, d2 delta/dp2 and d delta/de (2,) per dynamic node,
+        for ``p`` (nd,) and ``e`` (2,), or a record ``p`` (nd, N), ``e`` (2, N)."""
         beta = self.beta
-        delta = c.cap * p
-        ddp = c.cap.copy()
+        cap = c.cap.reshape((-1,) + (1,) * (p.ndim - 1))
+        delta = cap * p
+        ddp = np.broadcast_to(cap, p.shape).copy()
         d2 = np.zeros_like(p)
-        dde = np.zeros((c.nd, 2))
+        dde = np.zeros((c.nd, 2) + p.shape[1:])
         for node, a, side, stroke, v0 in c.ports:
             if stroke:
                 vol = v0 + a * e[side]
-                if vol <= 0:
+                if np.any(vol <= 0):
                     raise ModelError(f"a stroke-dependent chamber is empty (extension "
-                                     f"{e[side]:.4g} m): outside the model")
+                                     f"{np.max(np.abs(e[side])):.4g} m): outside the model")
                 delta[node] += p[node] * vol / beta
                 ddp[node] += vol / beta
                 dde[node, side] += a * p[node] / beta
@@ -380,20 +382,21 @@ class NonlinearModel:
             force[side] += a * (pk + (pk * pk / (2 * self.beta) if stroke else 0.0))
 
     def _eliminated(self, c, p, e):
-        """Solve the conservation law for p_k (in place); returns the derivatives."""
+        """Solve the conservation law for p_k (in place, for one state or a
+        record as :meth:`_node_volumes`); returns the derivatives."""
         areas = np.zeros(2)
         for node, a, side, stroke, v0 in c.ports:
             areas[side] += a
         k = c.k
         delta, ddp, d2, dde = self._node_volumes(c, p, e)
-        target = -(delta.sum() - delta[k]) - areas @ e
+        target = -(delta.sum(axis=0) - delta[k]) - areas @ e
         # Newton on delta_k(p_k) = target: one exact step when node k is linear in p_k
         nonlinear = any(g[0] == k for g in c.gas)
         for _ in range(60 if nonlinear else 1):
             step = (delta[k] - target) / ddp[k]
             p[k] -= step
             delta, ddp, d2, dde = self._node_volumes(c, p, e)
-            if abs(step) <= 1e-12 * (abs(p[k]) + c.k_scale):
+            if np.all(np.abs(step) <= 1e-12 * (np.abs(p[k]) + c.k_scale)):
                 break
         return ddp, d2, dde, areas
 
@@ -665,49 +668,10 @@ class NonlinearModel:
         for c in self.circuits:
             p = np.zeros((c.nd, x.shape[1]))
             p[c.keep] = x[at:at + c.nd - 1] * self.units[at:at + c.nd - 1, None]
-            p[c.k] = self._eliminated_many(c, p, e)
+            self._eliminated(c, p, e)
             out.append(p)
             at += c.nstates
         return out
-
-    def _eliminated_many(self, c, p, e):
-        """p_k (N,) of the eliminated node from volume conservation, for the
-        other nodes' pressures ``p`` (nd, N) and extensions ``e`` (2, N)
-        (:meth:`_eliminated` over a record: Newton when node k holds gas)."""
-        beta, k = self.beta, c.k
-
-        def volume(node, pn):
-            # delta_n(p_n, e) and d delta_n / d p_n
-            d, dd = c.cap[node] * pn, np.full_like(pn, c.cap[node])
-            for at_node, a, side, stroke, v0 in c.ports:
-                if at_node == node and stroke:
-                    vol = v0 + a * e[side]
-                    if np.any(vol <= 0):
-                        raise ModelError("a stroke-dependent chamber is empty: outside the "
-                                         "model")
-                    d, dd = d + pn * vol / beta, dd + vol / beta
-            for at_node, vm, pm, n in c.gas:
-                if at_node == node:
-                    big = pm + pn
-                    if np.any(big <= 0):
-                        raise ModelError("an accumulator's gas pressure reached vacuum: "
-                                         "outside the model")
-                    vg = vm * (pm / big) ** (1.0 / n)
-                    d, dd = d + vm - vg, dd + vg / (n * big)
-            return d, dd
-
-        target = -sum(a * e[side] for _, a, side, _, _ in c.ports)
-        for node in range(c.nd):
-            if node != k:
-                target = target - volume(node, p[node])[0]
-        pk = np.zeros(p.shape[1])
-        for _ in range(60 if any(g[0] == k for g in c.gas) else 1):
-            d, dd = volume(k, pk)
-            step = (d - target) / dd
-            pk = pk - step
-            if np.all(np.abs(step) <= 1e-12 * (np.abs(pk) + c.k_scale)):
-                break
-        return pk
 
     def nlsys(self, name: str | None = None):
         """The model as a python-control ``nlsys`` (states, inputs and outputs named).
@@ -760,9 +724,9 @@ def _orifice(dp, r0, k):
 def _gas_volume(p, vm, pm, n):
     """Gas volume V, d(nu)/dp = -dV/dp and its derivative, at dynamic pressure p."""
     big = pm + p
-    if big <= 0:
+    if np.any(big <= 0):
         raise ModelError(f"an accumulator's gas pressure reached vacuum (dynamic pressure "
-                         f"{p:.4g} Pa, static {pm:.4g} Pa): outside the model")
+                         f"{np.min(p):.4g} Pa, static {pm:.4g} Pa): outside the model")
     vg = vm * (pm / big) ** (1.0 / n)
     dnu = vg / (n * big)
     d2nu = -dnu * (1.0 + 1.0 / n) / big
