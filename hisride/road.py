@@ -336,6 +336,28 @@ class RoadFilter:
             raise ModelError("a road filter must be strictly proper")
         return a, b, c
 
+    def response(self, s, speed: float) -> np.ndarray:
+        """F_V(s) = F(s / V) / sqrt(V) of the temporal filter at complex ``s`` [rad/s]."""
+        v = check_speed(speed)
+        s = np.asarray(s, dtype=complex)[..., None]
+        num = np.prod(1 + s / (v * self.zeros), axis=-1)
+        return self.gain / math.sqrt(v) * num / np.prod(1 + s / (v * self.poles), axis=-1)
+
+    def pole_residues(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """Poles s_k = -V p_k [rad/s] of the temporal filter and its residues there,
+
+        res_k = (gain / sqrt V) V p_k prod_j (1 - p_k / z_j) / prod_{l != k} (1 - p_k / p_l),
+
+        so that F_V(s) = sum_k res_k / (s - s_k) (relative degree >= 1, simple poles).
+        """
+        v = check_speed(speed)
+        p, z = self.poles, self.zeros
+        ratio = 1 - p[:, None] / p[None, :]
+        np.fill_diagonal(ratio, 1.0)
+        res = self.gain / math.sqrt(v) * v * p * np.prod(1 - p[:, None] / z[None, :], axis=1) \
+            / np.prod(ratio, axis=1)
+        return -v * p, res
+
 
 def _log_mag(log_gain, log_zeros, log_poles, om):
     om = np.asarray(om, dtype=float)[:, None]

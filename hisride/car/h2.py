@@ -1,23 +1,40 @@
-"""RMS of any car by band-limited H2 norms, the axle delay by a rational approximant.
+"""RMS of any car by band-limited H2 norms, with the exact axle delay.
 
-The rear wheels run on the front wheels' paths, so the rear road is the front
-road (x_f - x_r) / V later.  The delay e^(-s tau) is not rational; it is
-applied to the two white noises that drive the rear copy of the two-track
-road filter (F and the delay commute, and the delay is a scalar all-pass)::
+The rear wheels run on the front wheels' paths, so axle g's road is the
+front road tau_g = (x_front - x_g) / V later.  The car is driven by two
+unit white noises through the two-track road filter F (in-phase and
+anti-phase parts, :func:`hisride.road.road_block`)::
 
-    w_in, w_anti --> [road F] ----------------> xi_fl, xi_fr (+ rates)
-         |                                                    --> [car] --> [ISO weightings] --> RMS keys
-         +--> [delay D(s)] --> [road F copy] --> xi_rl, xi_rr (+ rates)
+    w_in, w_anti --> [road F] --> e^(-s tau_g) --> xi_<c>, xidot_<c> of axle g
+                                                    --> [car] --> [ISO weightings] --> RMS keys
 
-D(s) is a cascade of m [4/4] Pade sections whose delays tau_i sum to tau
-and are spread by +-20 % (distinct poles keep the state matrix
-diagonalisable for the band Gramian); each section is all-pass, so |D| = 1
-exactly and only its phase errs.  The [4/4] phase error is about
-(4!)^2 / (8! 9!) x^9 at x = omega tau_i, so m is the smallest count for which
-the error at the band edge stays below ``tol`` (default 1e-4).  The RMS is
-then :func:`hisride.rms_h2` of the whole system over the band
-(Gawronski's frequency-limited Gramian), the same question quadrature
-answers (:func:`hisride.car.ride.car_rms_quadrature`).
+Two routes answer the same question as quadrature
+(:func:`hisride.car.ride.car_rms_quadrature`) over the band:
+
+``"modal"`` (exact, the default)
+    The delay-free part (car LTI + weightings, the "plant") is put in modal
+    form once per car; per speed the road filter's poles and residues are
+    known in closed form, so every axle's rational transfer G_g = H_g F is a
+    sum of simple-pole terms, and the band-limited variance with the delays
+    is a double sum over poles of closed-form integrals of
+    e^(j w tau) / (j w - lambda) (exponential integrals,
+    :mod:`hisride.car.modal_h2`).  Milliseconds per speed.
+``"pade"``
+    The delay by a cascade of m [4/4] Pade all-pass sections whose delays
+    tau_i sum to tau and are spread by +-20 % (distinct poles); each section
+    has |D| = 1 exactly and a phase error of about (4!)^2 / (8! 9!) x^9 at
+    x = omega tau_i, so m is the smallest count keeping it below ``tol``
+    (default 1e-4) at the band edge.  The RMS is then :func:`hisride.rms_h2`
+    of the whole rational system (Gawronski's band Gramian).  The cascade's
+    eigenvectors are ill conditioned (cond 1e11-1e19), so the Gramian takes
+    the matrix-logarithm path: seconds per speed.  Kept as the independent
+    check of the modal route.
+
+``"auto"`` takes the modal route unless the plant's eigenvectors are
+ill conditioned (cond > 1e10) or a road pole coincides with a plant pole
+(the partial fractions need simple poles), and then the Pade route.
+Both routes use the road filter's rational fit (hundredths of a dB), the
+source of their ~0.1 % difference from quadrature.
 """
 
 from __future__ import annotations
@@ -27,19 +44,26 @@ import math
 import control
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ModelError, ParameterError
 from ..iso2631 import weighting_block
 from ..params import safe_name
 from ..ride import check_road, rms_h2
-from ..road import check_speed, fit_band_for, road_block
+from ..road import check_speed, fit_band_for, road_block, road_filters
 from ..vehicle import check_band
 from .lti import car_lti
 from .mechanics import geometry
+from .modal_h2 import band_variance
 from .model import check_car
 from .params import Car
 from .ride import car_rms_keys
 
-__all__ = ["delay_sections", "delay_block", "car_ride_system", "car_rms_h2", "PADE_ORDER"]
+__all__ = ["delay_sections", "delay_block", "car_ride_system", "ride_plant", "ModalPlant",
+           "modal_plant", "car_rms_h2", "car_rms_h2_table", "PADE_ORDER", "ROUTES"]
+
+#: Routes of :func:`car_rms_h2` (module docstring).
+ROUTES = ("auto", "modal", "pade")
+#: Largest eigenvector condition number the modal route accepts.
+MODAL_COND_LIMIT = 1e10
 
 #: Order of each Pade section of the delay.
 PADE_ORDER = 4
@@ -88,17 +112,32 @@ def delay_block(tau: float, f_max_hz: float, inputs, outputs, tol: float = 1e-4,
 
 def _paths(car: Car):
     """(front-left, front-right, rear-left, rear-right) corner names, checking that the
-    rear wheels run on the front wheels' paths."""
+    rear wheels run on the front wheels' paths (the Pade route's layout)."""
     if len(car.corners) != 4 or not (car.has_roll and car.has_pitch):
         raise ParameterError("car", car.name, "must have four corners on two axles and two "
-                             "sides for the H2 route (use car_rms_quadrature)")
+                             "sides for the Pade route (use route='modal' or "
+                             "car_rms_quadrature)")
     cs = sorted(car.corners, key=lambda c: (-c.x, -c.y))
     fl, fr, rl, rr = cs
     if not (fl.x == fr.x and rl.x == rr.x and fl.y == rl.y and fr.y == rr.y and fl.y > fr.y):
         raise ParameterError("car.corners", [(c.name, c.x, c.y) for c in car.corners],
                              "must be a rectangle (rear wheels on the front wheels' paths) "
-                             "for the H2 route; use car_rms_quadrature")
+                             "for the Pade route; use car_rms_quadrature")
     return fl, fr, rl, rr
+
+
+def _layout(car: Car):
+    """(track [m], {corner: +1 left path / -1 right path}, [(x, [corners])] by axle,
+    front first): every corner on one of two wheel paths (the modal route's layout)."""
+    ys = sorted({c.y for c in car.corners}, reverse=True)
+    if len(ys) != 2:
+        raise ParameterError("car.corners", [(c.name, c.y) for c in car.corners],
+                             "must lie on exactly two wheel paths (two distinct y) for the "
+                             "H2 route; use car_rms_quadrature")
+    side = {c.name: (1.0 if c.y == ys[0] else -1.0) for c in car.corners}
+    xs = sorted({c.x for c in car.corners}, reverse=True)
+    axles = [(x, [c.name for c in car.corners if c.x == x]) for x in xs]
+    return ys[0] - ys[1], side, axles
 
 
 def _renamed(block, inputs, outputs, name):
@@ -106,11 +145,28 @@ def _renamed(block, inputs, outputs, name):
                       name=name)
 
 
+def _output_blocks(car: Car) -> list:
+    """The ISO 2631-1 weightings and the body points' rows after the car's outputs."""
+    blocks = [weighting_block("Wk", "bounce_acc", "bounce_acc_wk")]
+    if car.has_roll:
+        blocks.append(weighting_block("We", "roll_acc", "roll_acc_we"))
+    if car.has_pitch:
+        blocks.append(weighting_block("We", "pitch_acc", "pitch_acc_we"))
+    body = ["bounce_acc"] + (["roll_acc"] if car.has_roll else []) + \
+        (["pitch_acc"] if car.has_pitch else [])
+    for p, row in zip(car.body_points, geometry(car, car.body_points)):
+        # z_b = z + y theta - x phi at the point, in acceleration
+        blocks.append(control.ss([], [], [], [row], inputs=body,
+                                 outputs=[f"point_acc_{p.name}"], name=f"point_{p.name}"))
+        blocks.append(weighting_block("Wk", f"point_acc_{p.name}", f"point_acc_wk_{p.name}"))
+    return blocks
+
+
 def car_ride_system(car: Car, road, speed: float, sys=None, band_hz=(0.0, 20.0),
                     tol: float = 1e-4) -> control.StateSpace:
-    """Road filters, axle delay, the car's LTI model and the ISO 2631-1 weightings
-    in one LTI system driven by unit white noise (``w_in``, ``w_anti``), outputs
-    :func:`hisride.car.ride.car_rms_keys`."""
+    """The Pade route's system: road filters, axle delay, the car's LTI model and
+    the ISO 2631-1 weightings in one LTI system driven by unit white noise
+    (``w_in``, ``w_anti``), outputs :func:`hisride.car.ride.car_rms_keys`."""
     check_car(car)
     check_road(road)
     speed = check_speed(speed)
@@ -128,39 +184,214 @@ def car_ride_system(car: Car, road, speed: float, sys=None, band_hz=(0.0, 20.0),
     delay = delay_block((fl.x - rl.x) / speed, hi, ["w_in", "w_anti"], ["w_in_d", "w_anti_d"],
                         tol)
     vehicle = car_lti(car, band_hz=(lo, hi)) if sys is None else sys
-    blocks = [front, delay, rear, vehicle,
-              weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
-              weighting_block("We", "roll_acc", "roll_acc_we"),
-              weighting_block("We", "pitch_acc", "pitch_acc_we")]
-    for p, row in zip(car.body_points, geometry(car, car.body_points)):
-        # z_b = z + y theta - x phi at the point, in acceleration
-        blocks.append(control.ss([], [], [], [row],
-                                 inputs=["bounce_acc", "roll_acc", "pitch_acc"],
-                                 outputs=[f"point_acc_{p.name}"], name=f"point_{p.name}"))
-        blocks.append(weighting_block("Wk", f"point_acc_{p.name}", f"point_acc_wk_{p.name}"))
     keys = list(car_rms_keys(car))
-    return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=keys,
+    return control.interconnect([front, delay, rear, vehicle] + _output_blocks(car),
+                                inplist=["w_in", "w_anti"], outlist=keys,
                                 inputs=["w_in", "w_anti"], outputs=keys,
                                 name=safe_name(f"ride_{car.name}_{speed:g}"),
                                 check_unused=False)
 
 
+def ride_plant(car: Car, sys=None, band_hz=(0.0, 20.0)) -> control.StateSpace:
+    """The car's LTI model and the ISO 2631-1 weightings, driven by the road::
+
+        xi_<c> [m], xidot_<c> [m/s] --> [car] --> [Wk, We, body points] --> RMS keys
+
+    Inputs ``xi_<c>`` then ``xidot_<c>`` in corner order; outputs
+    :func:`hisride.car.ride.car_rms_keys` (SI units).  ``sys`` is the car's
+    LTI (default :func:`hisride.car.lti.car_lti` sized for the band).
+    """
+    check_car(car)
+    lo, hi = check_band(band_hz)
+    vehicle = car_lti(car, band_hz=(lo, hi)) if sys is None else sys
+    names = car.corner_names
+    inputs = [f"xi_{c}" for c in names] + [f"xidot_{c}" for c in names]
+    keys = list(car_rms_keys(car))
+    return control.interconnect([vehicle] + _output_blocks(car), inplist=inputs,
+                                outlist=keys, inputs=inputs, outputs=keys,
+                                name=safe_name(f"plant_{car.name}"), check_unused=False)
+
+
+class ModalPlant:
+    """A stable plant in modal form, H(s) = R (s I - Lambda)^-1 L + D (:func:`modal_plant`).
+
+    Attributes
+    ----------
+    poles : ndarray (n,) complex
+        Eigenvalues of A [rad/s].
+    left : ndarray (n, n_in) complex
+        V^-1 B.
+    right : ndarray (n_out, n) complex
+        C V.
+    system : control.StateSpace
+        The plant itself (A, B, C, D; its FRF is evaluated from these).
+    cond : float
+        Condition number of the eigenvector matrix V.
+    """
+
+    def __init__(self, system: control.StateSpace):
+        a, b, c, d = (np.asarray(m, dtype=float) for m in
+                      (system.A, system.B, system.C, system.D))
+        lam, vec = np.linalg.eig(a)
+        if lam.size and np.max(lam.real) >= 0:
+            raise ModelError(f"the plant is not asymptotically stable (max Re(pole) = "
+                             f"{np.max(lam.real):.3g} 1/s): its H2 norm is infinite")
+        self.system = system
+        self.poles = lam
+        self.cond = float(np.linalg.cond(vec)) if lam.size else 1.0
+        self.left = np.linalg.solve(vec, b.astype(complex)) if lam.size else np.zeros((0, b.shape[1]))
+        self.right = c @ vec
+        self._abcd = (a, b, c, d)
+        self.inputs = list(system.input_labels)
+        self.outputs = list(system.output_labels)
+
+    def at(self, s) -> np.ndarray:
+        """H(s) (len(s), n_out, n_in) by solves with A (not the modal form)."""
+        a, b, c, d = self._abcd
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        eye = np.eye(a.shape[0])
+        x = np.linalg.solve(s[:, None, None] * eye - a, np.broadcast_to(b, (s.size,) + b.shape))
+        return c @ x + d
+
+
+def modal_plant(car: Car, sys=None, band_hz=(0.0, 20.0)) -> ModalPlant:
+    """:func:`ride_plant` in modal form, once per car for every speed."""
+    return ModalPlant(ride_plant(car, sys, band_hz))
+
+
+def _axle_residues(car: Car, plant: ModalPlant, road, speed: float, band_hz):
+    """(poles (n,), residues (n_axles, n, n_out, 2), delays (n_axles,)) of the
+    rational transfers G_g = H_g F from (w_in, w_anti) to the outputs, one per
+    axle, with simple poles: the plant's and the road filters'."""
+    track, side, axles = _layout(car)
+    f_in, f_anti = road_filters(road, float(track), **fit_band_for(speed, band_hz))
+    parts = [f for f in (f_in, f_anti) if f.gain != 0]
+    road_poles = [f.pole_residues(speed) for f in parts]
+    lam_p = plant.poles
+    lam = np.concatenate([lam_p] + [p for p, _ in road_poles])
+    s_road = np.concatenate([p for p, _ in road_poles])
+    # G = H F has a double pole where a road pole meets a plant pole; repeated
+    # poles within the (diagonalisable) plant, or shared by the two road
+    # filters (different inputs), are harmless
+    if lam_p.size and s_road.size:
+        gap = np.abs(s_road[:, None] - lam_p[None, :]) / np.abs(s_road)[:, None]
+        if np.min(gap) < 1e-8:
+            raise ModelError("a road pole coincides with a plant pole: no simple-pole "
+                             "expansion (use route='pade')")
+    idx = {name: i for i, name in enumerate(plant.inputs)}
+    # F at the plant poles, (n_p, 2): the in-phase and the anti-phase filter
+    f_at = np.zeros((lam_p.size, 2), dtype=complex)
+    f_at[:, 0] = f_in.response(lam_p, speed)
+    if f_anti.gain != 0:
+        f_at[:, 1] = f_anti.response(lam_p, speed)
+    h_road = plant.at(s_road)                                  # (n_r, n_out, n_in)
+    n_out = len(plant.outputs)
+    res = np.zeros((len(axles), lam.size, n_out, 2), dtype=complex)
+    delays = np.empty(len(axles))
+    x_front = axles[0][0]
+    for g, (x, names) in enumerate(axles):
+        delays[g] = (x_front - x) / speed
+        for c in names:
+            mix = np.array([1.0, side[c]])                     # xi_c = xi_s +- xi_a
+            i_xi, i_rate = idx[f"xi_{c}"], idx[f"xidot_{c}"]
+            # plant poles: (C v_p)(u_p^T (b_xi + lambda_p b_rate)) F(lambda_p)
+            drive = plant.left[:, i_xi] + lam_p * plant.left[:, i_rate]
+            res[g, :lam_p.size] += plant.right.T[:, :, None] * \
+                (drive[:, None] * f_at * mix)[:, None, :]
+            # road poles: E_c(s_k) res_k, E_c = H_xi + s H_rate
+            e_c = h_road[:, :, i_xi] + s_road[:, None] * h_road[:, :, i_rate]
+            start = lam_p.size
+            for j, (_, r) in enumerate(road_poles):
+                stop = start + r.size
+                col = 0 if parts[j] is f_in else 1
+                res[g, start:stop, :, col] += e_c[start - lam_p.size:stop - lam_p.size] \
+                    * (r * mix[col])[:, None]
+                start = stop
+    return lam, res, delays
+
+
+def _rms_modal(car: Car, plant: ModalPlant, road, speed: float, band_hz) -> dict:
+    lo, hi = band_hz
+    lam, res, delays = _axle_residues(car, plant, road, speed, (lo, hi))
+    var = band_variance(lam, res, delays, (2 * math.pi * lo, 2 * math.pi * hi))
+    if np.any(var < -1e-9 * np.abs(var).max()) or not np.all(np.isfinite(var)):
+        raise ModelError(f"the modal band variance of {car.name!r} at {speed:g} m/s is not "
+                         "non-negative and finite (ill-conditioned modes)")
+    return {k: float(math.sqrt(max(v, 0.0))) for k, v in zip(plant.outputs, var)}
+
+
+def _check_route(route):
+    if route not in ROUTES:
+        raise ParameterError("route", route, f"must be one of {', '.join(ROUTES)}")
+    return route
+
+
 def car_rms_h2(car: Car, road, speed: float, band_hz=(0.0, 20.0), sys=None,
-               tol: float = 1e-4) -> dict:
-    """RMS {key: value} of :func:`hisride.car.ride.car_rms_keys` as band-limited
-    H2 norms of :func:`car_ride_system` (module docstring).
+               tol: float = 1e-4, route: str = "auto", plant: ModalPlant | None = None) -> dict:
+    """RMS {key: value} of :func:`hisride.car.ride.car_rms_keys` over the band by
+    band-limited H2 with the exact axle delay (module docstring).
+
+    Parameters
+    ----------
+    car : Car
+        Corners on two wheel paths (any number of axles for the modal route;
+        a four-corner rectangle for the Pade route).
+    road : Road
+    speed : float
+        [m/s]
+    band_hz : (float, float)
+        Finite band [Hz].
+    sys : control.StateSpace, optional
+        The car's LTI (default :func:`hisride.car.lti.car_lti` sized for the band).
+    tol : float
+        Phase accuracy [rad] of the Pade route's delay at the band edge.
+    route : {"auto", "modal", "pade"}
+    plant : ModalPlant, optional
+        :func:`modal_plant` of the car, to reuse across speeds.
 
     Measured against :func:`hisride.car.ride.car_rms_quadrature` on the three
-    full-car presets at 5, 10, 20, 30 and 40 m/s: within 0.11 % on every
-    output (tests/test_car_ride.py, the full campaign under HISRIDE_SLOW).
-    Slow: the cascade of road filter, delay, car and weightings has
-    ill-conditioned eigenvectors (cond ~ 1e11-1e19), so the band Gramian takes
-    the matrix-logarithm path of :func:`hisride.ride.band_gramian`, seconds per
-    speed; quadrature is the faster route on full cars today.
+    full-car presets at 5, 10, 20, 30 and 40 m/s: within 0.11 % on every output
+    by either route (tests/test_car_ride.py; the road fit's error).  The modal
+    route takes milliseconds per speed, the Pade route seconds.
     """
+    check_car(car)
+    check_road(road)
+    speed = check_speed(speed)
+    band = check_band(band_hz, finite="for the H2 route with the axle delay")
+    route = _check_route(route)
+    if route != "pade":
+        if plant is None:
+            plant = modal_plant(car, sys, band)
+        if plant.cond <= MODAL_COND_LIMIT:
+            try:
+                return _rms_modal(car, plant, road, speed, band)
+            except ModelError:
+                if route == "modal":
+                    raise
+        elif route == "modal":
+            raise ModelError(f"the plant of {car.name!r} has ill-conditioned eigenvectors "
+                             f"(cond {plant.cond:.3g} > {MODAL_COND_LIMIT:g}); use "
+                             "route='pade'")
     import warnings
-    system = car_ride_system(car, road, speed, sys, band_hz, tol)
+    system = car_ride_system(car, road, speed, sys, band, tol)
     with warnings.catch_warnings():
         # scipy's logm reports its own estimate of ~1e-11: far below what matters here
         warnings.filterwarnings("ignore", message="logm result may be inaccurate")
-        return rms_h2(system, band_hz)
+        return rms_h2(system, band)
+
+
+def car_rms_h2_table(cars: dict, road, speeds, band_hz=(0.0, 20.0), systems: dict | None = None,
+                     route: str = "auto") -> dict:
+    """{car name: {f"{speed:g}": RMS dict}} by :func:`car_rms_h2`, each car's
+    plant built (``systems`` {name: LTI} reused) and put in modal form once."""
+    from ..ride import check_speeds
+    speeds = check_speeds(speeds)
+    band = check_band(band_hz, finite="for the H2 route with the axle delay")
+    route = _check_route(route)
+    out = {}
+    for name, car in cars.items():
+        sys = (systems or {}).get(name)
+        plant = modal_plant(car, sys, band) if route != "pade" else None
+        out[name] = {f"{v:g}": car_rms_h2(car, road, v, band, sys, route=route, plant=plant)
+                     for v in speeds}
+    return out
