@@ -66,12 +66,8 @@ def _car_rms(args, car, road, speeds, band) -> int:
         raise ParameterError("--band", args.band, "must be finite for a corner-form car")
     fl = _fleet(car)
     if args.method == "h2":
-        from .car.h2 import car_rms_h2
-        from .car.lti import car_lti
-        vehicles = {}
-        for name, c in fl.cars.items():
-            sys_ = car_lti(c, band_hz=band)
-            vehicles[name] = {f"{v:g}": car_rms_h2(c, road, v, band, sys=sys_) for v in speeds}
+        from .car.h2 import car_rms_h2_table
+        vehicles = car_rms_h2_table(fl.cars, road, speeds, band)
     else:
         vehicles = car_rms_table(fl.cars, road, speeds, band, resonances=fl.resonances())
     data = {"band_hz": list(band), "method": args.method, "road": road.as_dict(),

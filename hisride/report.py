@@ -363,11 +363,7 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
         warn = [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
                 for n, why in missing.items()]
         agree = method_agreement(quad, h2)
-        if agree["max_rel_diff"] > H2_AGREEMENT:
-            warn.append(f"H2 and quadrature RMS differ by {100 * agree['max_rel_diff']:.1f} % "
-                        f"({agree['signal']} of {agree['vehicle']} at {agree['speed']:g} m/s, "
-                        f"more than {100 * H2_AGREEMENT:g} %): trust the quadrature of the "
-                        "exact model")
+        warn += agreement_warnings(agree)
         results = {
             "hisride_version": __version__,
             "vehicle": v.name,
@@ -425,16 +421,30 @@ H2_AGREEMENT = 0.02
 
 def method_agreement(quad, h2) -> dict:
     """The worst relative difference |h2 / quadrature - 1| over every vehicle,
-    speed and signal: {"max_rel_diff", "vehicle", "speed", "signal"}."""
+    speed and signal: {"max_rel_diff", "vehicle", "speed", "signal"}; tables
+    are :class:`hisride.ride.RideRMS` or {vehicle: {speed: {signal: RMS}}}."""
+    quad, h2 = (t if isinstance(t, dict) else t.values for t in (quad, h2))
     worst = {"max_rel_diff": 0.0, "vehicle": None, "speed": None, "signal": None}
-    for name, per in quad.values.items():
+    for name, per in quad.items():
         for speed, vals in per.items():
             for key, q in vals.items():
-                diff = abs(h2.values[name][speed][key] / q - 1) if q > 0 else 0.0
+                diff = abs(h2[name][speed][key] / q - 1) if q > 0 else 0.0
                 if diff > worst["max_rel_diff"]:
                     worst = {"max_rel_diff": diff, "vehicle": name, "speed": speed,
                              "signal": key}
     return worst
+
+
+def agreement_warnings(agree: dict) -> list:
+    """The report's warning when H2 and quadrature differ by more than
+    :data:`H2_AGREEMENT` (none otherwise)."""
+    if agree["max_rel_diff"] <= H2_AGREEMENT:
+        return []
+    speed = agree["speed"]
+    speed = f"{speed:g}" if isinstance(speed, float) else speed
+    return [f"H2 and quadrature RMS differ by {100 * agree['max_rel_diff']:.1f} % "
+            f"({agree['signal']} of {agree['vehicle']} at {speed} m/s, "
+            f"more than {100 * H2_AGREEMENT:g} %): trust the quadrature of the exact model"]
 
 
 def _filter_summary(road: Road, track_width: float) -> dict:

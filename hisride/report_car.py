@@ -37,16 +37,24 @@ from .modes.car_fleet import car_fleet
 from .plots import (plot_bode_overlay, plot_corner_frf, plot_dynamic_stiffness,
                     plot_mode_shapes, plot_root_map, plot_stiffness_bars, save)
 from .publish import MARKER, _discard, _prepare_out, _publish, _write_marker
-from .report import Report, _Doc, _Progress
+from .report import Report, _Doc, _Progress, agreement_warnings, method_agreement
 from .summary import non_finite, with_missing
 from .vehicle import check_band
 
-__all__ = ["build_car_report", "car_report_files", "RIDE_PENDING"]
+__all__ = ["build_car_report", "car_report_files", "RIDE_METHODS", "ride_summary"]
 
-#: What the report says of the parts of full-car ride still to come (issue 11).
-RIDE_PENDING = ("Ride here is by adaptive quadrature of the exact model on the four-wheel "
-                "road (wheelbase delay and lateral coherence); `hisride rms --method h2` gives "
-                "the H2 route (slow on full cars for now, so not in this report).")
+#: How the report computes ride (its first sentence of the ride results).
+RIDE_METHODS = ("Ride is by adaptive quadrature of the exact model on the four-wheel road "
+                "(wheelbase delay and lateral coherence) and by band-limited H2 of the LTI "
+                "model with the exact axle delay (hisride.car.h2, modal route).")
+
+
+def ride_summary(agree: dict) -> str:
+    """:data:`RIDE_METHODS` and how far the two methods are apart."""
+    if agree["vehicle"] is None:
+        return RIDE_METHODS + " They agree exactly."
+    return (RIDE_METHODS + f" They agree within {100 * agree['max_rel_diff']:.2f} % "
+            f"(worst: {agree['signal']} of {agree['vehicle']} at {agree['speed']} m/s).")
 
 
 def car_report_files(speeds=(10.0, 30.0), car=None) -> tuple:
@@ -100,7 +108,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(9, quiet)
+        progress = _Progress(10, quiet)
         fl = car_fleet(car)
         cars = fl.cars
         subject = next(iter(cars))
@@ -115,6 +123,13 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         resonances = fl.resonances()
         rms = car_rms_table(cars, road, speeds, band, resonances=resonances)
         progress("RMS by quadrature of the exact model on the four-wheel road")
+        from .car.lti import car_lti, car_lti_order
+        order = car_lti_order(car, band)
+        sys_ = car_lti(car, order.branches or None, order.segments or None, band_hz=band)
+        from .car.h2 import car_rms_h2_table
+        h2 = car_rms_h2_table(cars, road, speeds, band, systems={subject: sys_})
+        agree = method_agreement(rms, h2)
+        progress("RMS by H2 with the exact axle delay")
         figures = []
         fig, _ = plot_corner_frf(f, {n: frf(c, f) for n, c in cars.items()}, car)
         figures.append((save(fig, tmp / "frf_corners.png"),
@@ -128,9 +143,6 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         figures.append((save(fig, tmp / "mode_shapes.png"), f"Mode shapes of the {subject} car"))
         fig, _ = plot_root_map(all_modes, band[1])
         figures.append((save(fig, tmp / "pole_map.png"), "Exact roots of every car"))
-        from .car.lti import car_lti, car_lti_order
-        order = car_lti_order(car, band)
-        sys_ = car_lti(car, order.branches or None, order.segments or None, band_hz=band)
         fb = np.logspace(-1, np.log10(max(50.0, band[1])), 300)
         t_b = frf(car, fb)
         first = car.corner_names[0]
@@ -181,14 +193,17 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             "modes": fl.as_dict(),
             "stiffness": with_missing(tables, fl.errors),
             "stiffness_units": {k: STIFFNESS_UNITS[k] for k in tables["car"]},
-            "ride": RIDE_PENDING,
+            "ride": ride_summary(agree),
             "wheelbase_filtering_speeds_m_s": marks,
             "speeds_m_s": list(speeds),
             "road": road.as_dict(),
             "rms": {"quadrature": {"band_hz": list(band),
-                                   "vehicles": with_missing(rms, fl.errors)}},
+                                   "vehicles": with_missing(rms, fl.errors)},
+                    "h2": {"band_hz": list(band), "route": "modal",
+                           "vehicles": with_missing(h2, fl.errors)}},
+            "rms_agreement": agree,
             "warnings": [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
-                         for n, why in fl.errors.items()],
+                         for n, why in fl.errors.items()] + agreement_warnings(agree),
             "figures": [p.name for p, _ in figures],
             "lti": {"n_states": sys_.nstates, "branches": order.branches,
                     "segments": order.segments, "max_rel_err_mag": order.max_mag,
@@ -200,7 +215,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             raise ModelError(f"non-finite result in {bad} (results.json); nothing was written")
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
-        doc = _document(car, fl, all_modes, tables, figures, rms, handling)
+        doc = _document(car, fl, all_modes, tables, figures, rms, h2, agree, handling)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {car.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json")
@@ -213,13 +228,13 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     return Report(shown, files, results, time.perf_counter() - t0)
 
 
-def _document(car, fl, all_modes, tables, figures, rms, handling) -> _Doc:
+def _document(car, fl, all_modes, tables, figures, rms, h2, agree, handling) -> _Doc:
     d = _Doc()
     d.h(1, f"hisride report: {car.name}")
     d.p(f"{len(car.corners)} corners ({', '.join(car.corner_names)}); DOFs "
         f"{', '.join(car.dofs)}; {'hydraulic circuits ' + ', '.join(n.name for n in car.hydraulics.circuits) if car.hydraulics else 'no hydraulics'}"
         f"{'; anti-roll bars ' + ', '.join('-'.join(b.corners) for b in car.anti_roll_bars) if car.anti_roll_bars else ''}.")
-    d.p(RIDE_PENDING)
+    d.p(ride_summary(agree))
     d.h(2, "Modes (exact roots of det D(s))")
     labels = fl.modes.labels
     d.table(["mode"] + [f"{n} f_n [Hz] / zeta" for n in all_modes],
@@ -243,6 +258,10 @@ def _document(car, fl, all_modes, tables, figures, rms, handling) -> _Doc:
     keys = list(next(iter(next(iter(rms.values())).values())))
     d.table(["car", "V [m/s]"] + keys,
             [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in rms.items()
+             for sp, vals in per.items()])
+    d.h(2, "Ride (RMS by band-limited H2 of the LTI model, exact axle delay)")
+    d.table(["car", "V [m/s]"] + keys,
+            [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in h2.items()
              for sp, vals in per.items()])
     handling.write(d)
     d.h(2, "Figures")

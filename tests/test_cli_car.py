@@ -109,12 +109,12 @@ def test_preset_needs_write(capsys):
 
 def test_full_car_report(capsys, his_file, tmp_path):
     from hisride.publish import MARKER
-    from hisride.report_car import RIDE_PENDING, car_report_files
+    from hisride.report_car import RIDE_METHODS, car_report_files
     out = tmp_path / "rep"
     code, stdout, err = run(capsys, "report", "--vehicle", str(his_file), "--out", str(out),
                             "--quiet")
     assert code == 0, err
-    assert RIDE_PENDING in stdout
+    assert RIDE_METHODS in stdout
     names = {p.name for p in out.iterdir()}
     assert names == set(car_report_files(car=load(his_file))) | {MARKER}
     assert {"roll_frf.png", "roll_step.png", "step_steer.png", "understeer_split.png",
@@ -133,7 +133,15 @@ def test_full_car_report(capsys, his_file, tmp_path):
     assert "Handling" in html
     assert set(results["wheelbase_filtering_speeds_m_s"]) == {"bounce", "pitch"}
     assert results["lti"]["max_rel_err_mag"] <= 0.01
-    assert "H2 route" in html
+    # both methods, each car and speed, within 2 % (measured 0.08 %)
+    h2 = results["rms"]["h2"]["vehicles"]
+    assert set(h2) == set(ride) and results["rms"]["h2"]["route"] == "modal"
+    for name, per in ride.items():
+        for speed, vals in per.items():
+            for key, value in vals.items():
+                assert h2[name][speed][key] == pytest.approx(value, rel=0.02), (name, key)
+    assert results["rms_agreement"]["max_rel_diff"] < 0.02
+    assert "exact axle delay" in html and f"{100 * results['rms_agreement']['max_rel_diff']:.2f} %" in html
     # a directory of the user's is refused (replacing a previous report is the
     # publication of tests/test_report.py, shared through hisride.publish)
     mine = tmp_path / "mine"
