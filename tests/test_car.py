@@ -404,3 +404,19 @@ def test_overdamped_modes_of_a_heavily_valved_car(roll_his):
         assert abs(np.linalg.det(d)) <= 1e-10 * np.prod(np.linalg.norm(d, axis=1))
     assert ss.bounce.f_hz == pytest.approx(ex.bounce.f_hz, rel=1e-3)
     assert 3.0 < ex.bounce.f_hz < 5.0
+
+
+def test_the_unpivoted_symmetric_solve_and_its_pivoted_fallback():
+    from hisride.car.model import _ldl_solve_t
+    rng = np.random.default_rng(11)
+    n, size = 64, 7
+    a = rng.normal(size=(n, size, size)) + 1j * rng.normal(size=(n, size, size))
+    a = a + a.transpose(0, 2, 1)                      # complex symmetric
+    a[:5, 0, 0] = 0.0                                  # no LDL^T without pivoting here
+    a[5:9, 1, 1] = a[5:9, 0, 1] ** 2 / a[5:9, 0, 0]    # the second pivot cancels to 0
+    b = rng.normal(size=(n, size, 3)) + 0j
+    x = _ldl_solve_t(np.ascontiguousarray(a.transpose(1, 2, 0)),
+                     np.ascontiguousarray(b.transpose(1, 2, 0))).transpose(2, 0, 1)
+    want = np.linalg.solve(a, b)
+    # well-conditioned random systems: both solves to ~1e-13 of the solution's size
+    assert np.abs(x - want).max() <= 1e-11 * np.abs(want).max()

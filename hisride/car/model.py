@@ -46,15 +46,20 @@ def dynamic_stiffness(car: Car, s) -> np.ndarray:
         Laplace variable [rad/s].
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
+    return _stiffness_t(car, s).transpose(2, 0, 1)
+
+
+def _stiffness_t(car: Car, s: np.ndarray) -> np.ndarray:
+    """D(s) with frequency last, (n_dofs, n_dofs, n): every entry a contiguous vector."""
     nd = len(car.dofs)
     basis = [s ** 2, s, np.ones_like(s)]
-    mats = [mech.mass_matrix(car).reshape(1, -1), mech.damping_matrix(car).reshape(1, -1),
-            mech.stiffness_matrix(car).reshape(1, -1)]
+    mats = [mech.mass_matrix(car).reshape(-1, 1), mech.damping_matrix(car).reshape(-1, 1),
+            mech.stiffness_matrix(car).reshape(-1, 1)]
     if car.hydraulics is not None:
-        kv, kron = graph.his_factors(car, s)
-        basis, mats = basis + [kv], mats + [kron]
-    # [s^2, s, 1, sZ entries] (n, k) @ [M; C; K; W (x) W] (k, nd^2): one BLAS call
-    return (np.column_stack(basis) @ np.concatenate(mats).astype(complex)).reshape(-1, nd, nd)
+        kv_t, kron = graph.his_factors_t(car, s)
+        basis, mats = basis + list(kv_t), mats + [kron.T]
+    # [M; C; K; W (x) W]^T (nd^2, k) @ [s^2, s, 1, sZ entries] (k, n): one BLAS call
+    return (np.hstack(mats).astype(complex) @ np.vstack(basis)).reshape(nd, nd, -1)
 
 
 def road_forcing(car: Car, s) -> np.ndarray:
@@ -63,12 +68,53 @@ def road_forcing(car: Car, s) -> np.ndarray:
     return mech.road_stiffness(car) + s[:, None, None] * mech.road_damping(car)
 
 
-def _solve(car: Car, s) -> np.ndarray:
-    with np.errstate(divide="ignore", invalid="ignore"):
+#: A pivot of the unpivoted LDL^T smaller than this times its diagonal entry
+#: before elimination sends that frequency to the pivoted solve.
+_PIVOT_FLOOR = 1e-8
+
+
+def _ldl_solve_t(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """X with A X = B for complex symmetric A, frequency last: a (N, N, n), b (N, m, n).
+
+    LDL^T without pivoting, every step a contiguous vector operation over the
+    frequencies (numpy's batched solve spends most of its time per matrix at
+    this size).  D(s) of a car is complex symmetric and its leading blocks
+    stay far from singular, but a frequency where a pivot falls below
+    :data:`_PIVOT_FLOOR` of its own diagonal entry (the elimination cancelled
+    it) is solved again with partial pivoting.
+    """
+    n_dof = a.shape[0]
+    a0, a = a, a.copy()
+    x = b.astype(complex, copy=True)
+    small = np.zeros(a.shape[-1], dtype=bool)
+    for k in range(n_dof):
+        d = a[k, k]
+        # the Schur updates cancelled the pivot down from its own diagonal entry
+        small |= np.abs(d) <= _PIVOT_FLOOR * np.abs(a0[k, k])
+        inv = 1.0 / np.where(d == 0, 1.0, d)
+        lk = a[k, k + 1:] * inv                        # l_ik = a_ki / d_k, i > k
+        for i in range(k + 1, n_dof):
+            a[i, i:] -= lk[i - k - 1] * a[k, i:]       # upper triangle only
+            x[i] -= lk[i - k - 1] * x[k]
+        a[k, k + 1:] = lk
+        x[k] *= inv
+    for k in range(n_dof - 2, -1, -1):
+        for j in range(k + 1, n_dof):
+            x[k] -= a[k, j] * x[j]
+    if np.any(small):
         try:
-            t = np.linalg.solve(dynamic_stiffness(car, s), road_forcing(car, s))
+            x[:, :, small] = np.linalg.solve(a0[:, :, small].transpose(2, 0, 1),
+                                             b[:, :, small].transpose(2, 0, 1)).transpose(1, 2, 0)
         except np.linalg.LinAlgError:
-            t = np.full((s.size, len(car.dofs), len(car.corners)), np.nan)
+            x[:, :, small] = np.nan                     # singular: the caller reports it
+    return x
+
+
+def _solve(car: Car, s) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        d_t = _stiffness_t(car, s)
+        f_t = (mech.road_stiffness(car)[:, :, None] + mech.road_damping(car)[:, :, None] * s)
+        t = _ldl_solve_t(d_t, f_t).transpose(2, 0, 1)
     bad = ~np.all(np.isfinite(t), axis=(1, 2))
     if np.any(bad):
         raise ModelError(f"the dynamic stiffness is singular at f = {abs(s[bad][0]) / 2 / np.pi:g} "

@@ -82,7 +82,7 @@ from . import elements as el
 
 __all__ = ["edge_admittance", "tap_admittance", "network_capacitance",
            "network_volume_stiffness", "port_areas", "displacement_matrix", "his_stiffness",
-           "his_factors"]
+           "his_factors", "his_factors_t"]
 
 
 # --------------------------------------------------------------------- input checks
@@ -373,7 +373,7 @@ def port_volume_stiffness(w: np.ndarray, u: np.ndarray, nj: int) -> np.ndarray:
     ``w`` (N, N, n) weights in the strict upper triangle, ``u`` (N, n) row sums,
     the first ``nj`` nodes junctions: they are eliminated (the Schur complement),
     the ports factored as Y_P / s = L D L^T and s Z = L^-T D^-1 L^-1 returned,
-    shape (n, P, P), complex symmetric.
+    shape (P, P, n) (frequency last), complex symmetric.
     """
     n = w.shape[-1]
     for k in range(nj):                                  # the Schur complement
@@ -397,7 +397,7 @@ def port_volume_stiffness(w: np.ndarray, u: np.ndarray, nj: int) -> np.ndarray:
             out[i, i:m + 1] += xd[i] * x[m, i:m + 1]
     for i in range(ports):
         out[i + 1:, i] = out[i, i + 1:]                  # complex symmetric
-    return np.ascontiguousarray(out.transpose(2, 0, 1))
+    return out
 
 
 def network_volume_stiffness(net: Network, hyd: CarHydraulics, s,
@@ -441,13 +441,18 @@ def network_volume_stiffness(net: Network, hyd: CarHydraulics, s,
     """
     _check(net, Network, "net")
     _check(hyd, CarHydraulics, "hyd")
-    s = _laplace(s)
+    return np.ascontiguousarray(_volume_stiffness_t(net, hyd, _laplace(s), cache)
+                                .transpose(2, 0, 1))
+
+
+def _volume_stiffness_t(net: Network, hyd: CarHydraulics, s: np.ndarray, cache) -> np.ndarray:
+    """:func:`network_volume_stiffness` with frequency last, (P, P, n)."""
     cache = {} if cache is None else cache
     w, u, nj = _nodal(net, hyd, s, cache)
     out = port_volume_stiffness(w, u, nj)
     zero = s == 0
     if np.any(zero):
-        out[zero] = 1.0 / network_capacitance(net, hyd)
+        out[:, :, zero] = 1.0 / network_capacitance(net, hyd)
     return out
 
 
@@ -526,28 +531,38 @@ def his_factors(car: Car, s) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     kv : ndarray of complex, shape (n, sum P_c^2)
-        The flattened s Z(s) of every circuit [Pa/m^3].
+        The flattened s Z(s) of every distinct circuit [Pa/m^3] (circuits
+        equal up to node names share one).
     kron : ndarray of complex, shape (sum P_c^2, n_dofs^2)
-        W_ia W_jb flattened over (i, j) and (a, b).
+        W_ia W_jb flattened over (i, j) and (a, b), summed over the circuits
+        that share an s Z.
     """
+    kv_t, kron = his_factors_t(car, s)
+    return kv_t.T, kron
+
+
+def his_factors_t(car: Car, s) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`his_factors` with frequency last: kv^T (sum P_c^2, n), kron."""
     _check(car, Car, "car")
     if car.hydraulics is None:
         raise ParameterError("car.hydraulics", None, "must be given for his_factors")
     s = _laplace(s)
     hyd, cache, nd = car.hydraulics, {}, len(car.dofs)
     done: dict = {}
-    parts = []
     for c in hyd.circuits:
         # Circuits equal up to the names of their nodes (a mirrored pair, e.g. the
-        # two crossed circuits of a roll-plane HIS) have the same s Z: solve once.
+        # two crossed circuits of a roll-plane HIS) have the same s Z: solve once,
+        # and their W (x) W factors add up on it.
         key = signature(c, hyd)
+        wm = displacement_matrix(car, c)
+        kron = np.einsum("ia,jb->ijab", wm, wm).reshape(-1, nd * nd)
         if key not in done:
-            done[key] = network_volume_stiffness(c, hyd, s, cache).reshape(s.size, -1)
-        parts.append(done[key])
-    kv = np.concatenate(parts, axis=1)
-    kron = np.concatenate([np.einsum("ia,jb->ijab", wm, wm).reshape(-1, nd * nd)
-                           for wm in (displacement_matrix(car, c) for c in hyd.circuits)])
-    return kv, kron.astype(complex)
+            done[key] = [_volume_stiffness_t(c, hyd, s, cache).reshape(-1, s.size), kron]
+        else:
+            done[key][1] = done[key][1] + kron
+    kv_t = np.concatenate([kv for kv, _ in done.values()], axis=0)
+    kron = np.concatenate([k for _, k in done.values()])
+    return kv_t, kron.astype(complex)
 
 
 def his_stiffness(car: Car, s) -> np.ndarray:

@@ -300,7 +300,8 @@ def graph_volume_stiffness(net: GraphNetwork, hyd: CarHydraulics, s,
         add(i, j, 1.0 / (s_safe * r))
     for i, j, lk, rk in lumped.banks:
         add(i, j, 1.0 / (s_safe * (s_safe * lk + rk)))
-    out = graph.port_volume_stiffness(w, u, nj)     # as graph.network_volume_stiffness
+    # as graph.network_volume_stiffness, (n, P, P)
+    out = np.ascontiguousarray(graph.port_volume_stiffness(w, u, nj).transpose(2, 0, 1))
     if np.any(zero):
         out[zero] = 1.0 / caps.sum()
     return out
