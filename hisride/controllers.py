@@ -722,6 +722,45 @@ def _quadrature(v, k, road, speed, band):
     return dict(zip(RMS_KEYS + ACTUATOR_KEYS, rms + power))
 
 
+#: Relative move of the road poles that :func:`_h2_modal` averages over when
+#: the loop shares them.
+_POLE_NUDGE = 1e-5
+
+
+def _h2_modal(cl, road: Road, v: Vehicle, speed: float, band):
+    """:func:`_h2` by the modal expansion of the closed loop behind the road
+    filters (:func:`hisride.car.h2.road_residues`): the same rational system
+    and band, milliseconds per speed."""
+    from .car.h2 import road_residues
+    from .car.modal_h2 import band_covariance
+    inputs = [("xi_l", "xidot_l", 1.0, 0.0), ("xi_r", "xidot_r", -1.0, 0.0)]
+    lab = cl.outputs
+    keys = list(RMS_KEYS) + list(ACTUATOR_INPUTS)
+    a = [lab.index(k) for k in keys] + [lab.index(u) for u in ACTUATOR_INPUTS]
+    b = [lab.index(k) for k in keys] + [lab.index(f"edot_{s[0]}") for s in ("left", "right")]
+
+    def cov_at(scale):
+        lam, res, delays = road_residues(cl, road, v.body.track_width, speed, inputs,
+                                         road_fit(speed, band), pole_scale=scale)
+        return band_covariance(lam, res, delays,
+                               (2 * math.pi * band[0], 2 * math.pi * band[1]), (a, b))
+
+    try:
+        cov = cov_at(1.0)
+    except ModelError:
+        # A controller designed at this speed holds the road filter, so the loop
+        # behind the road has double poles.  The covariance is smooth in the road
+        # poles: the mean of two scalings 1 +- delta is the limit to O(delta^2)
+        # (1e-10), and the residues' growth ~ 1/delta costs ~eps/delta (1e-11).
+        cov = 0.5 * (cov_at(1.0 + _POLE_NUDGE) + cov_at(1.0 - _POLE_NUDGE))
+    out = {key: math.sqrt(max(cov[i], 0.0)) for i, key in enumerate(RMS_KEYS)}
+    n = len(RMS_KEYS)
+    for j, side in enumerate(("left", "right")):
+        out[f"force_{side}"] = math.sqrt(max(cov[n + j], 0.0))
+        out[f"power_{side}"] = float(cov[len(keys) + j])
+    return out
+
+
 def _h2(cl: control.StateSpace, road: Road, v: Vehicle, speed: float, band):
     rb = road_block(road, v.body.track_width, speed, **road_fit(speed, band))
     sys = control.interconnect([rb, cl], inplist=["w_in", "w_anti"],
@@ -774,9 +813,14 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
         lies between 1 and 3 times sqrt(S_uu S_ee), less twice that of
         sqrt(S_uu S_ee), so it is accurate relative to RMS(u) RMS(edot) and
         never a cancellation near zero).  ``"h2"``: the LTI closed loop of
-        :func:`closed_loop` behind the road shaping filters, one
-        band-limited Gramian P: mean squares diag(C P C^T), mean power the
-        entry C_u P C_edot^T.
+        :func:`closed_loop` behind the road shaping filters, band-limited:
+        mean squares diag(C P C^T) and mean power C_u P C_edot^T of the band
+        Gramian P, computed by the modal expansion of the closed loop
+        (:func:`hisride.car.modal_h2.band_covariance`; the closed loop in
+        modal form once for every speed; a controller designed at that speed
+        holds the road's filter, and the double poles are taken as the limit
+        of the road poles moved by 1e-5 either side) or, when its
+        eigenvectors are ill conditioned, by :func:`hisride.ride.band_gramian`.
     sys : control.StateSpace, optional
         The car's LTI model with actuators (default
         ``hisride.lti(v, actuators=True, band_hz=band_hz)``), used by
@@ -809,11 +853,18 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
         raise ModelError(f"the closed loop of {v.name!r} with controller {k.name!r} is "
                          f"unstable (max Re(pole) = {np.max(poles.real):.3g} 1/s)")
     values = {}
+    modal = None
+    if method == "h2":
+        from .car.h2 import MODAL_COND_LIMIT, ModalPlant
+        modal = ModalPlant(cl)   # stable: checked above
+        if modal.cond > MODAL_COND_LIMIT:
+            modal = None         # nearly defective: the Gramian's matrix-log path
     for speed in speeds:
         if method == "quadrature":
             values[speed] = _quadrature(v, k, road, speed, (lo, hi))
         else:
-            values[speed] = _h2(cl, road, v, speed, (lo, hi))
+            values[speed] = (_h2_modal(modal, road, v, speed, (lo, hi)) if modal is not None
+                             else _h2(cl, road, v, speed, (lo, hi)))
         bad = [key for key, x in values[speed].items() if not math.isfinite(x)]
         if bad:
             raise ModelError(f"non-finite {', '.join(bad)} at {speed:g} m/s")

@@ -104,6 +104,22 @@ def test_h2_design_exact_vs_lti_every_key(car, road, plant, designs):
         assert ex["power_left"] > 1.0
 
 
+def test_lti_evaluation_by_modes_equals_the_band_gramian(car, road, plant, designs):
+    # the closed loop's modal expansion (default) against the band Gramian of
+    # the loop behind the road filters; at the design speed the H2 controller
+    # holds the road filter (double poles: taken as a limit, O(1e-10))
+    for k in (hc.skyhook(2000.0), designs["lqg"].controller):
+        cl = hc.closed_loop(car, k, sys=plant)
+        from hisride.car.h2 import ModalPlant
+        modal = ModalPlant(cl)
+        for speed in (SPEED, 30.0):
+            gram = hc._h2(cl, road, car, speed, (0.0, 20.0))
+            fast = hc._h2_modal(modal, road, car, speed, (0.0, 20.0))
+            for key, value in gram.items():
+                floor = 1.0 if key.startswith("power") else 0.0
+                assert abs(fast[key] - value) <= 1e-6 * max(abs(value), floor), (k.name, key)
+
+
 def _bounce_spring(k):
     """Static gain of u_l on e_l = e_r [N/m per strut] (< 0: restoring)."""
     a, b, c, d = (np.asarray(m) for m in (k.A, k.B, k.C, k.D))

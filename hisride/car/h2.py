@@ -39,6 +39,7 @@ source of their ~0.1 % difference from quadrature.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -58,7 +59,8 @@ from .params import Car
 from .ride import car_rms_keys
 
 __all__ = ["delay_sections", "delay_block", "car_ride_system", "ride_plant", "ModalPlant",
-           "modal_plant", "car_rms_h2", "car_rms_h2_table", "PADE_ORDER", "ROUTES"]
+           "modal_plant", "road_residues", "car_rms_h2", "car_rms_h2_table", "PADE_ORDER",
+           "ROUTES"]
 
 #: Routes of :func:`car_rms_h2` (module docstring).
 ROUTES = ("auto", "modal", "pade")
@@ -224,7 +226,7 @@ class ModalPlant:
     right : ndarray (n_out, n) complex
         C V.
     system : control.StateSpace
-        The plant itself (A, B, C, D; its FRF is evaluated from these).
+        The plant itself.
     cond : float
         Condition number of the eigenvector matrix V.
     """
@@ -246,12 +248,11 @@ class ModalPlant:
         self.outputs = list(system.output_labels)
 
     def at(self, s) -> np.ndarray:
-        """H(s) (len(s), n_out, n_in) by solves with A (not the modal form)."""
-        a, b, c, d = self._abcd
+        """H(s) = R diag(1 / (s - lambda)) L + D, shape (len(s), n_out, n_in)."""
+        d = self._abcd[3]
         s = np.atleast_1d(np.asarray(s, dtype=complex))
-        eye = np.eye(a.shape[0])
-        x = np.linalg.solve(s[:, None, None] * eye - a, np.broadcast_to(b, (s.size,) + b.shape))
-        return c @ x + d
+        res = 1.0 / (s[:, None] - self.poles[None, :])               # (n_s, n)
+        return np.einsum("oi,si,ij->soj", self.right, res, self.left, optimize=True) + d
 
 
 def modal_plant(car: Car, sys=None, band_hz=(0.0, 20.0)) -> ModalPlant:
@@ -260,11 +261,48 @@ def modal_plant(car: Car, sys=None, band_hz=(0.0, 20.0)) -> ModalPlant:
 
 
 def _axle_residues(car: Car, plant: ModalPlant, road, speed: float, band_hz):
-    """(poles (n,), residues (n_axles, n, n_out, 2), delays (n_axles,)) of the
-    rational transfers G_g = H_g F from (w_in, w_anti) to the outputs, one per
-    axle, with simple poles: the plant's and the road filters'."""
+    """:func:`road_residues` of a car: every corner on its wheel path, axle g
+    delayed by (x_front - x_g) / V."""
     track, side, axles = _layout(car)
-    f_in, f_anti = road_filters(road, float(track), **fit_band_for(speed, band_hz))
+    x_front = axles[0][0]
+    inputs = [(f"xi_{c}", f"xidot_{c}", side[c], (x_front - x) / speed)
+              for x, names in axles for c in names]
+    return road_residues(plant, road, track, speed, inputs, fit_band_for(speed, band_hz))
+
+
+def road_residues(plant: ModalPlant, road, track: float, speed: float, inputs, fit: dict,
+                  pole_scale: float = 1.0):
+    """Poles and residues of the plant behind the two-track road.
+
+    Parameters
+    ----------
+    plant : ModalPlant
+    road : Road
+    track : float
+        Lateral distance of the two wheel paths [m].
+    speed : float
+        [m/s]
+    inputs : list of (str, str, float, float)
+        Per wheel: the plant's height and rate inputs, +1 (left path) or -1
+        (right path), and its delay [s].
+    fit : dict
+        The road filters' fit (:func:`hisride.road.road_filters` keywords,
+        e.g. :func:`hisride.road.fit_band_for`).
+    pole_scale : float
+        Multiplies the road filters' poles (1: the fit itself); a plant that
+        shares a pole with the road (ModelError here) is evaluated as the
+        limit of two scalings either side of 1.
+
+    Returns
+    -------
+    poles : ndarray (n,)
+        The plant's poles, then the road filters'.
+    residues : ndarray (n_delays, n, n_out, 2)
+        Of G_g = H_g F from (w_in, w_anti) to the outputs, one per distinct delay.
+    delays : ndarray (n_delays,)
+    """
+    f_in, f_anti = (dataclasses.replace(f, poles=f.poles * pole_scale) if pole_scale != 1
+                    else f for f in road_filters(road, float(track), **fit))
     parts = [f for f in (f_in, f_anti) if f.gain != 0]
     road_poles = [f.pole_residues(speed) for f in parts]
     lam_p = plant.poles
@@ -285,28 +323,25 @@ def _axle_residues(car: Car, plant: ModalPlant, road, speed: float, band_hz):
     if f_anti.gain != 0:
         f_at[:, 1] = f_anti.response(lam_p, speed)
     h_road = plant.at(s_road)                                  # (n_r, n_out, n_in)
-    n_out = len(plant.outputs)
-    res = np.zeros((len(axles), lam.size, n_out, 2), dtype=complex)
-    delays = np.empty(len(axles))
-    x_front = axles[0][0]
-    for g, (x, names) in enumerate(axles):
-        delays[g] = (x_front - x) / speed
-        for c in names:
-            mix = np.array([1.0, side[c]])                     # xi_c = xi_s +- xi_a
-            i_xi, i_rate = idx[f"xi_{c}"], idx[f"xidot_{c}"]
-            # plant poles: (C v_p)(u_p^T (b_xi + lambda_p b_rate)) F(lambda_p)
-            drive = plant.left[:, i_xi] + lam_p * plant.left[:, i_rate]
-            res[g, :lam_p.size] += plant.right.T[:, :, None] * \
-                (drive[:, None] * f_at * mix)[:, None, :]
-            # road poles: E_c(s_k) res_k, E_c = H_xi + s H_rate
-            e_c = h_road[:, :, i_xi] + s_road[:, None] * h_road[:, :, i_rate]
-            start = lam_p.size
-            for j, (_, r) in enumerate(road_poles):
-                stop = start + r.size
-                col = 0 if parts[j] is f_in else 1
-                res[g, start:stop, :, col] += e_c[start - lam_p.size:stop - lam_p.size] \
-                    * (r * mix[col])[:, None]
-                start = stop
+    delays = np.array(sorted({d for *_, d in inputs}))
+    res = np.zeros((delays.size, lam.size, len(plant.outputs), 2), dtype=complex)
+    for xi, rate, sign, delay in inputs:
+        g = int(np.searchsorted(delays, delay))
+        mix = np.array([1.0, sign])                            # xi_c = xi_s +- xi_a
+        i_xi, i_rate = idx[xi], idx[rate]
+        # plant poles: (C v_p)(u_p^T (b_xi + lambda_p b_rate)) F(lambda_p)
+        drive = plant.left[:, i_xi] + lam_p * plant.left[:, i_rate]
+        res[g, :lam_p.size] += plant.right.T[:, :, None] * \
+            (drive[:, None] * f_at * mix)[:, None, :]
+        # road poles: E_c(s_k) res_k, E_c = H_xi + s H_rate
+        e_c = h_road[:, :, i_xi] + s_road[:, None] * h_road[:, :, i_rate]
+        start = 0
+        for j, (_, r) in enumerate(road_poles):
+            stop = start + r.size
+            col = 0 if parts[j] is f_in else 1
+            res[g, lam_p.size + start:lam_p.size + stop, :, col] += \
+                e_c[start:stop] * (r * mix[col])[:, None]
+            start = stop
     return lam, res, delays
 
 

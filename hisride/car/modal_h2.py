@@ -40,7 +40,7 @@ import math
 import numpy as np
 from scipy import special
 
-__all__ = ["scaled_e1", "delayed_pole_integrals", "band_variance"]
+__all__ = ["scaled_e1", "delayed_pole_integrals", "band_variance", "band_covariance"]
 
 #: Below this |w| e^w E1(w) is evaluated directly; above, by its asymptotic series.
 _ASYMPTOTIC_FROM = 40.0
@@ -126,14 +126,35 @@ def band_variance(poles, residues, delays, omega_band) -> np.ndarray:
     ndarray (n_out,)
         Variances in the outputs' units squared.
     """
+    n_out = np.shape(residues)[2]
+    return band_covariance(poles, residues, delays, omega_band,
+                           (np.arange(n_out), np.arange(n_out)))
+
+
+def band_covariance(poles, residues, delays, omega_band, pairs) -> np.ndarray:
+    """E[y_a y_b] over a one-sided band for the output pairs ``pairs = (a, b)``
+    (index arrays of equal length), as :func:`band_variance`.
+
+    For real signals E[y_a y_b] = (1/pi) Re int sum_{g,h} G_ga G_hb^H
+    e^(j w (tau_h - tau_g)) dw; the pairs (g, h) and (h, g) of groups are
+    conjugate with a and b swapped, so only tau_h >= tau_g is integrated.
+    """
     lam = np.asarray(poles, dtype=complex)
     res = np.asarray(residues, dtype=complex)
     tau = np.asarray(delays, dtype=float)
+    ia, ib = (np.asarray(x, dtype=int) for x in pairs)
     w1, w2 = (float(x) for x in omega_band)
     kern = 1.0 / (-lam[:, None] - lam.conj()[None, :])
     order = np.argsort(tau, kind="stable")
     cache = {}
-    total = np.zeros(res.shape[2])
+    total = np.zeros(ia.size)
+
+    def term(g, h, a, b, t):
+        # sum_ik R_g[i, a_m, :] . conj R_h[k, b_m, :] T_ik for every pair m
+        ra = res[g][:, a]
+        left = (t.T @ ra.reshape(ra.shape[0], -1)).reshape(ra.shape)
+        return np.sum(left * res[h][:, b].conj(), axis=(0, 2)).real
+
     for n, g in enumerate(order):
         for h in order[n:]:
             dt = float(tau[h] - tau[g])
@@ -141,8 +162,7 @@ def band_variance(poles, residues, delays, omega_band) -> np.ndarray:
                 p = delayed_pole_integrals(lam, dt, w1, w2)
                 q = -delayed_pole_integrals(-lam.conj(), dt, w1, w2)
                 cache[dt] = kern * (p[:, None] + q[None, :])
-            # sum_ik R_g[i, m, :] . conj R_h[k, m, :] T_ik for every output m
-            left = np.einsum("imw,ik->kmw", res[g], cache[dt])
-            term = np.einsum("kmw,kmw->m", left, res[h].conj()).real
-            total += term if g == h else 2.0 * term
+            total += term(g, h, ia, ib, cache[dt])
+            if g != h:
+                total += term(g, h, ib, ia, cache[dt])
     return total / math.pi
