@@ -120,7 +120,7 @@ def _pipe_matrix(p: Pipe, fluid: Fluid, s: np.ndarray, cache: dict):
     return cache[p]
 
 
-def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict):
+def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict, resistances=None):
     """The chain T - I = [[e, b], [c, f]] of a series of Valves and Pipes.
 
     Returns (e, b, c, f) = (a - 1, b, c, d - 1), built without cancellation
@@ -128,17 +128,22 @@ def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict):
     d - 1 to full relative accuracy as s -> 0, where a, d -> 1)::
 
         (I + E1)(I + E2) - I = E1 + E2 + E1 E2.
+
+    ``resistances`` (one entry per element, None for "the element's own"):
+    valve resistances to use instead, scalars or arrays broadcasting against
+    ``s`` (a batch of designs, e.g. shape (n_designs, 1)); then nothing is cached.
     """
     key = ("graph-excess", tuple(elements))
-    if key in cache:
+    if resistances is None and key in cache:
         return cache[key]
     total = None
-    for element in elements:
+    for k, element in enumerate(elements):
         if isinstance(element, Valve):
-            r = element.resistance
+            r = element.resistance if resistances is None or resistances[k] is None \
+                else resistances[k]
             if total is None:
-                zero = np.zeros(s.shape, dtype=complex)
-                total = (zero, np.full(s.shape, r, dtype=complex), zero, zero)
+                zero = np.zeros(np.broadcast(s, r).shape, dtype=complex)
+                total = (zero, zero + r, zero, zero)
             else:                                   # @ [[1, R], [0, 1]]
                 e, b, c, f = total
                 total = (e, b + r * (1 + e), c, f + r * c)
@@ -158,7 +163,8 @@ def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict):
             e, b, c, f = total
             total = (e + e2 * (1 + e) + b * c2, b * (1 + e2) + b2 * (1 + e),
                      c * (1 + e2) + c2 * (1 + f), f + e2 * (1 + f) + c * b2)
-    cache[key] = total
+    if resistances is None:
+        cache[key] = total
     return total
 
 
@@ -247,11 +253,20 @@ def tap_admittance(tap: Tap, fluid: Fluid, s, cache: dict | None = None) -> np.n
 
 
 def _tap_over_s(tap: Tap, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray,
-                cache: dict) -> np.ndarray:
+                cache: dict, resistances=None, capacitance=None) -> np.ndarray:
     """Y_tap / s = (c / s + d C_acc) / (a + b s C_acc) [m^3/Pa]; ``s_safe`` is
-    ``s`` with its zeros replaced by 1 (those points are not used)."""
-    a, b, c, d = _tap_chain(tap, fluid, s, cache)
-    cap = tap.branch.accumulator.capacitance
+    ``s`` with its zeros replaced by 1 (those points are not used).  With
+    ``resistances`` (as :func:`_excess_chain`) or ``capacitance`` (C_acc
+    [m^3/Pa], scalar or array broadcasting against ``s``) given, those instead
+    of the tap's own."""
+    cap = tap.branch.accumulator.capacitance if capacitance is None else capacitance
+    if resistances is None:
+        a, b, c, d = _tap_chain(tap, fluid, s, cache)
+    elif tap.branch.elements:
+        e, b, c, f = _excess_chain(tap.branch.elements, fluid, s, cache, resistances)
+        a, d = 1 + e, 1 + f
+    else:
+        a, b, c, d = 1.0, 0.0, 0.0, 1.0
     return (c / s_safe + d * cap) / (a + b * s * cap)
 
 
@@ -312,18 +327,23 @@ def signature(net: Network, hyd: CarHydraulics) -> tuple:
 
 # --------------------------------------------------------------------- nodal analysis
 
-def _edge_over_s(edge: Edge, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray, cache: dict):
+def _edge_over_s(edge: Edge, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray, cache: dict,
+                 resistances=None):
     """Y_edge / s as (1/(s b), (d - 1)/(s b), (a - 1)/(s b)): the weight and the
-    shunt parts at ends a and b [m^3/Pa]; finite junk where s = 0 (unused)."""
+    shunt parts at ends a and b [m^3/Pa]; finite junk where s = 0 (unused).
+    ``resistances``: as :func:`_excess_chain` (not cached)."""
     key = ("graph-edge/s", edge.elements)
-    if key not in cache:
-        e, b, c, f = _excess_chain(edge.elements, fluid, s, cache)
+    if resistances is not None or key not in cache:
+        e, b, c, f = _excess_chain(edge.elements, fluid, s, cache, resistances)
         g = 1.0 / (s_safe * np.where(s == 0, 1.0, b))
+        if resistances is not None:
+            return g, f * g, e * g
         cache[key] = (g, f * g, e * g)
     return cache[key]
 
 
-def _nodal(net: Network, hyd: CarHydraulics, s: np.ndarray, cache: dict):
+def _nodal(net: Network, hyd: CarHydraulics, s: np.ndarray, cache: dict,
+           overrides: dict | None = None, shape: tuple | None = None):
     """Y_N / s in Laplacian-plus-shunt form, nodes ordered junctions first.
 
     ``s`` may hold zeros (the elements are evaluated there, so ``cache`` is
@@ -332,24 +352,33 @@ def _nodal(net: Network, hyd: CarHydraulics, s: np.ndarray, cache: dict):
     the strict upper triangle i < j only (w is symmetric) [m^3/Pa]; u (N, n)
     the row sums [m^3/Pa].  Frequency is the last axis, so every update is a
     contiguous vector operation.
+
+    ``overrides`` (a batch of designs): {("edge", i): resistances,
+    ("tap", j): (resistances, capacitance)} for edge i and tap j of the
+    network (as :func:`_excess_chain` and :func:`_tap_over_s`), with arrays
+    broadcasting against ``s`` to ``shape`` (the trailing shape of w and u,
+    e.g. (n_designs, n)).
     """
     fluid = hyd.fluid
+    overrides = overrides or {}
+    shape = s.shape if shape is None else tuple(shape)
     s_safe = np.where(s == 0, 1.0, s)
     junctions = [x for x in net.nodes if x not in net.ports]
     order = junctions + list(net.ports)
     index = {x: i for i, x in enumerate(order)}
     size = len(order)
-    w = np.zeros((size, size, s.size), dtype=complex)
-    u = np.zeros((size, s.size), dtype=complex)
-    for edge in net.edges:
-        g, ua, ub = _edge_over_s(edge, fluid, s, s_safe, cache)
+    w = np.zeros((size, size) + shape, dtype=complex)
+    u = np.zeros((size,) + shape, dtype=complex)
+    for k, edge in enumerate(net.edges):
+        g, ua, ub = _edge_over_s(edge, fluid, s, s_safe, cache, overrides.get(("edge", k)))
         i, j = index[edge.a], index[edge.b]
         w[min(i, j), max(i, j)] += g
         u[i] += ua
         u[j] += ub
-    for tap in net.taps:
-        u[index[tap.node]] += _tap_over_s(tap, fluid, s, s_safe, cache)
-    u[len(junctions):] += _chamber_capacitance(net, hyd)[:, None]
+    for k, tap in enumerate(net.taps):
+        res, cap = overrides.get(("tap", k), (None, None))
+        u[index[tap.node]] += _tap_over_s(tap, fluid, s, s_safe, cache, res, cap)
+    u[len(junctions):] += _chamber_capacitance(net, hyd).reshape((-1,) + (1,) * len(shape))
     return w, u, len(junctions)
 
 

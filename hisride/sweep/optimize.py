@@ -192,7 +192,7 @@ def optimize(ospec: OptimizeSpec, evaluator=None, client=None, progress=None) ->
 
     if evaluator is None:
         from .runner import default_evaluator
-        evaluator = default_evaluator()
+        evaluator = default_evaluator(ospec.sweep.base())
     spec = ospec.sweep
     objectives, constraints = ospec.objectives, ospec.constraints
     seen = {"n": 0, "gen": 0, "history": []}

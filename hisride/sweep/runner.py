@@ -145,20 +145,22 @@ class SweepSummary:
 def default_evaluator(vehicle=None):
     """The evaluator a sweep of ``vehicle`` runs on: the batched
     :func:`hisride.sweep.batch.evaluate` for a half-car (or when ``vehicle`` is
-    not given), where it exists; else (a corner-form car, or no batched
-    evaluator) the reference per-design loop
+    not given) and :func:`hisride.sweep.batch.car.evaluate_car` for a
+    corner-form car (which hands the paths it does not batch to the reference),
+    where they exist; else the reference per-design loop
     :func:`hisride.sweep.reference.evaluate_reference`."""
     from .reference import evaluate_reference
+    try:
+        from .batch import evaluate
+        from .batch.car import evaluate_car
+    except ImportError as err:
+        if err.name not in (f"{__package__}.batch", "batch", f"{__package__}.batch.car"):
+            raise                 # batch exists but an import inside it failed: a bug
+        return evaluate_reference
     if vehicle is not None:
         from ..params import Vehicle
         if not isinstance(vehicle, Vehicle):
-            return evaluate_reference
-    try:
-        from .batch import evaluate
-    except ImportError as err:
-        if err.name not in (f"{__package__}.batch", "batch"):
-            raise                 # batch exists but an import inside it failed: a bug
-        return evaluate_reference
+            return evaluate_car
     return evaluate
 
 

@@ -48,8 +48,9 @@ def _field(path: str) -> str:
     return path.rsplit(".", 1)[-1]
 
 
-def _validate(paths, values, data, leaves):
-    """Concrete paths per parameter column, the values array, checks of the call."""
+def _validate(paths, values, data, leaves, bounds=FIELD_BOUNDS):
+    """Concrete paths per parameter column, the values array, checks of the call
+    (every concrete path a number of the file whose field has ``bounds``)."""
     if isinstance(paths, str) or not hasattr(paths, "__iter__"):
         raise ParameterError("paths", paths, "must be a sequence of dotted paths")
     paths = list(paths)
@@ -67,7 +68,7 @@ def _validate(paths, values, data, leaves):
     for p in paths:
         cps = expand(data, p)
         for cp in cps:
-            if cp not in leaves or _field(cp) not in FIELD_BOUNDS:
+            if cp not in leaves or _field(cp) not in bounds:
                 raise ParameterError("parameters.path", p,
                                      f"names {cp}, which is not a parameter of the ride model")
         concrete.append(cps)
