@@ -206,16 +206,23 @@ class _Model:
             kv_t, kron = graph.his_factors_t(self.base, s)
             k = (kron.T @ kv_t).reshape(nd, nd, 1, s.size)
             return np.broadcast_to(k, (nd, nd, rows.size, s.size))
-        total = np.zeros((nd * nd, rows.size * s.size), dtype=complex)
         cache: dict = {}
+        solved = []                  # [(signature, overrides, s Z, summed W (x) W)]
         for c, net in enumerate(hyd.circuits):
-            w, u, nj = graph._nodal(net, hyd, s, cache, self._overrides(c, net, rows),
-                                    (rows.size, s.size))
-            size = w.shape[0]
-            sz = graph.port_volume_stiffness(w.reshape(size, size, -1), u.reshape(size, -1), nj)
+            over = self._overrides(c, net, rows)
             wm = graph.displacement_matrix(self.base, net)
             kron = np.einsum("ia,jb->abij", wm, wm).reshape(nd * nd, -1)
-            total += kron @ sz.reshape(-1, rows.size * s.size)
+            key = graph.signature(net, hyd)
+            # a mirrored circuit with the same values (a [*] path) has the same s Z
+            twin = next((x for x in solved if x[0] == key and _same(x[1], over)), None)
+            if twin is not None:
+                twin[3] = twin[3] + kron
+                continue
+            w, u, nj = graph._nodal(net, hyd, s, cache, over, (rows.size, s.size))
+            size = w.shape[0]
+            sz = graph.port_volume_stiffness(w.reshape(size, size, -1), u.reshape(size, -1), nj)
+            solved.append([key, over, sz.reshape(-1, rows.size * s.size), kron])
+        total = sum(kron @ sz for _, _, sz, kron in solved)
         return total.reshape(nd, nd, rows.size, s.size)
 
     def his_static(self, rows: np.ndarray) -> np.ndarray:
@@ -235,6 +242,25 @@ class _Model:
             col = graph.displacement_matrix(self.base, net).sum(axis=0)
             out += np.outer(col, col)[None] / total[:, None, None]
         return out
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Two circuits' overrides hold the same values."""
+    def flat(v):
+        return [x for x in (v if isinstance(v, (list, tuple)) else [v])]
+    if a.keys() != b.keys():
+        return False
+    for k in a:
+        xs, ys = a[k], b[k]
+        if k[0] == "tap":
+            xs = list(xs[0] or []) + [xs[1]]
+            ys = list(ys[0] or []) + [ys[1]]
+        if len(flat(xs)) != len(flat(ys)):
+            return False
+        for x, y in zip(flat(xs), flat(ys)):
+            if (x is None) != (y is None) or (x is not None and not np.array_equal(x, y)):
+                return False
+    return True
 
 
 # --------------------------------------------------------------------- the grid
