@@ -18,7 +18,10 @@ of the batch from ``rms_quadrature`` on a sample including corners of the
 box; then the example sweep (its 2^20 designs, ``examples/sweep_typical.toml``)
 through ``run_sweep`` on 1 and 2 embedded Dask workers (goal: 2 workers
 >= 1.7 x one), their tables compared, and the largest worker's memory
-(``--no-workers`` skips this part).  The machine's load average is printed too: on a shared machine another
+(``--no-workers`` skips this part).  Also the full car: designs/s of
+:func:`hisride.sweep.batch.car.evaluate_car` on ``full_car_roll_his`` (valves,
+accumulators, springs and mass; and the mechanics alone) beside the reference
+per-design loop, and their worst difference.  The machine's load average is printed too: on a shared machine another
 process on the sibling core slows the numbers down.  Prints JSON.
 """
 import os
@@ -153,6 +156,46 @@ def workers_scaling(n_designs=2 ** 20):
     return out
 
 
+# the full car: path: (low, high, log scale)
+FULL = "hydraulics.circuits[*]"
+BOX_FULL = {
+    f"{FULL}.edges[*].elements[0].resistance": (3e7, 1e9, True),
+    f"{FULL}.taps[0].elements[0].resistance": (3e7, 1e9, True),
+    f"{FULL}.taps[0].accumulator.gas_volume": (4e-4, 4e-3, True),
+    "corners[*].spring_stiffness": (9e3, 3e4, False),
+    "body.mass": (900.0, 1500.0, False),
+}
+FULL_OUTPUTS = ("bounce_acc_wk", "roll_acc_we", "pitch_acc_we", "tyre_force_fl",
+                "deflection_fl")
+
+
+def full_car(n=2000, n_check=6):
+    """evaluate_car on the HIS full car beside the reference loop (same designs)."""
+    from hisride.sweep.batch.car import evaluate_car
+    from hisride.sweep.reference import evaluate_reference
+    rng = np.random.default_rng(17)
+    car = hisride.preset("full_car_roll_his")
+    paths = list(BOX_FULL)
+    vals = sample(BOX_FULL, n, rng, symmetric_springs=False)
+    out = {}
+    for name, cols in (("hydraulics_and_mechanics", slice(None)), ("mechanics", slice(3, 5))):
+        ps, vs = paths[cols], vals[:, cols]
+        evaluate_car(car, ps, vs[:50], SPEEDS, FULL_OUTPUTS)              # warm-up
+        t = median_time(lambda: evaluate_car(car, ps, vs, SPEEDS, FULL_OUTPUTS), repeat=1,
+                        warmup=0)
+        out[f"{name}_designs_per_s"] = n / t
+    check = np.vstack([corners(BOX_FULL, 2, rng), vals[:n_check]])
+    t0 = time.perf_counter()
+    ref = evaluate_reference(car, paths, check, SPEEDS, FULL_OUTPUTS, BAND, hisride.Road())
+    out["reference_designs_per_s"] = len(check) / (time.perf_counter() - t0)
+    got = evaluate_car(car, paths, check, SPEEDS, FULL_OUTPUTS)
+    out["worst_rel_diff_vs_reference"] = max(
+        float(np.nanmax(np.abs(got.columns[k] / ref.columns[k] - 1))) for k in ref.columns)
+    out["speedup_vs_reference"] = out["hydraulics_and_mechanics_designs_per_s"] / \
+        out["reference_designs_per_s"]
+    return out
+
+
 def main():
     rng = np.random.default_rng(13)
     base = hisride.typical()
@@ -170,6 +213,7 @@ def main():
                                                      va_asym[:8]]))
     err_b = worst_vs_quadrature(base, pb, np.vstack([corners(BOX_B, 16, rng), vb[:8]]))
     t_check = time.perf_counter() - t0
+    full = full_car()
     scaling = workers_scaling() if "--no-workers" not in sys.argv else None
     print(json.dumps({
         "benchmark": "batched_ride_table_typical",
@@ -190,6 +234,7 @@ def main():
         "worst_rel_diff_vs_rms_quadrature_b": err_b,
         "accuracy_goal": 0.01,
         "accuracy_check_seconds": t_check,
+        "full_car_roll_his": full,
         "sweep_on_workers": scaling,
     }, indent=2))
 
