@@ -225,6 +225,10 @@ class ModalPlant:
         V^-1 B.
     right : ndarray (n_out, n) complex
         C V.
+    d : ndarray (n_out, n_in)
+        D.
+    inputs, outputs : list of str
+        The system's signal names.
     system : control.StateSpace
         The plant itself.
     cond : float
@@ -243,16 +247,15 @@ class ModalPlant:
         self.cond = float(np.linalg.cond(vec)) if lam.size else 1.0
         self.left = np.linalg.solve(vec, b.astype(complex)) if lam.size else np.zeros((0, b.shape[1]))
         self.right = c @ vec
-        self._abcd = (a, b, c, d)
+        self.d = d
         self.inputs = list(system.input_labels)
         self.outputs = list(system.output_labels)
 
     def at(self, s) -> np.ndarray:
         """H(s) = R diag(1 / (s - lambda)) L + D, shape (len(s), n_out, n_in)."""
-        d = self._abcd[3]
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         res = 1.0 / (s[:, None] - self.poles[None, :])               # (n_s, n)
-        return np.einsum("oi,si,ij->soj", self.right, res, self.left, optimize=True) + d
+        return np.einsum("oi,si,ij->soj", self.right, res, self.left, optimize=True) + self.d
 
 
 def modal_plant(car: Car, sys=None, band_hz=(0.0, 20.0)) -> ModalPlant:
