@@ -126,8 +126,9 @@ def per_design_loops(base, paths, values):
 
 def workers_scaling(n_designs=2 ** 20):
     """The example spec's first ``n_designs`` through ``run_sweep`` on 1 and on
-    2 embedded workers (cluster start excluded by the runner's timing), the
-    tables compared, and the largest worker RSS (children's ru_maxrss) [MB]."""
+    2 embedded workers, the tables compared, and the largest worker RSS
+    (children's ru_maxrss) [MB].  Rates over the whole run (cluster start and
+    the final merge included) and over the compute phase alone."""
     import resource
     import tempfile
 
@@ -145,10 +146,18 @@ def workers_scaling(n_designs=2 ** 20):
         for w in (1, 2):
             d = Path(tmp) / f"w{w}"
             summary = run_sweep(spec, d, workers=w, progress=False)
+            meta = json.loads((d / "meta.json").read_text())
             out[f"workers_{w}_designs_per_s"] = summary.designs_per_s
+            out[f"workers_{w}_designs_per_s_compute"] = meta["designs_per_s_compute"]
+            out[f"workers_{w}_seconds_startup_merge"] = (meta["seconds_startup"]
+                                                         + meta["seconds_merge"])
             tables.append(pq.read_table(d / "results.parquet"))
         out["speedup_2_vs_1_workers"] = (out["workers_2_designs_per_s"]
                                          / out["workers_1_designs_per_s"])
+        # the evaluation's scaling: the compute phase (cluster start and the
+        # final merge are fixed costs of either run)
+        out["speedup_2_vs_1_workers_compute"] = (out["workers_2_designs_per_s_compute"]
+                                                 / out["workers_1_designs_per_s_compute"])
         out["tables_identical"] = bool(tables[0].equals(tables[1]))
     out["designs"] = n_designs
     out["max_worker_rss_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
