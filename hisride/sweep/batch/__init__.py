@@ -113,12 +113,10 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...params import Vehicle
-from ...ride import RMS_KEYS, check_road, check_speeds
-from ...road import Road
-from ...vehicle import check_band
+from ...ride import RMS_KEYS
 from ..paths import vehicle_dict
 from ..reference import BatchResult
-from .fields import _check_modelled, _leaves, _row_errors, _validate
+from .fields import _check_call, _check_modelled, _design_params, _leaves, _row_errors, _validate
 from .quadrature import _integrate
 from .solve import _Model
 
@@ -189,19 +187,7 @@ def evaluate(base, paths, values, speeds=(10.0, 30.0), outputs=DEFAULT_OUTPUTS,
     if not isinstance(base, Vehicle):
         raise ParameterError("base", base, "must be a half-car hisride Vehicle (hisride.typical(), "
                                            "hisride.load_vehicle(path))")
-    speeds = check_speeds(speeds)
-    if isinstance(outputs, str) or not hasattr(outputs, "__iter__"):
-        raise ParameterError("outputs", outputs, f"must be a sequence of {', '.join(RMS_KEYS)}")
-    outputs = tuple(outputs)
-    for o in outputs:
-        if o not in RMS_KEYS:
-            raise ParameterError("outputs", o, f"must be one of {', '.join(RMS_KEYS)}")
-    if not outputs or len(set(outputs)) != len(outputs):
-        raise ParameterError("outputs", outputs, "must be a non-empty sequence of distinct outputs")
-    band = check_band(band_hz, finite="for the batched quadrature")
-    road = Road() if road is None else check_road(road)
-    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-6 <= rtol <= 0.05:
-        raise ParameterError("rtol", rtol, "must be a number in [1e-6, 0.05]")
+    speeds, outputs, band, road = _check_call(speeds, outputs, RMS_KEYS, band_hz, road, rtol)
     if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer))
                               or chunk < 1):
         raise ParameterError("chunk", chunk, "must be a positive integer (designs per chunk)")
@@ -210,10 +196,7 @@ def evaluate(base, paths, values, speeds=(10.0, 30.0), outputs=DEFAULT_OUTPUTS,
     leaves = _leaves(data)
     paths, vals, concrete = _validate(paths, values, data, leaves)
     n = vals.shape[0]
-    params = dict(leaves)
-    for col, cps in enumerate(concrete):
-        for cp in cps:
-            params[cp] = vals[:, col].copy()
+    params = _design_params(leaves, concrete, vals)
     model = _Model(base, params, n)
     _check_modelled(model, paths, concrete)
     errors = _row_errors(model, vals, concrete, n)

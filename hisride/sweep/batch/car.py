@@ -59,12 +59,10 @@ from ...car.model import _ldl_solve_t
 from ...car.params import Car
 from ...errors import ParameterError
 from ...params import FIELD_BOUNDS, FIELD_UNITS, _range_text
-from ...ride import _NODES, _W7, _W15, check_road, check_speeds
-from ...road import Road
-from ...vehicle import check_band
+from ...ride import _NODES, _W7, _W15
 from ..paths import apply, build, vehicle_dict
 from ..reference import BatchResult, evaluate_reference
-from .fields import _NO_RIDE_EFFECT, _field, _leaves, _validate
+from .fields import _NO_RIDE_EFFECT, _check_call, _design_params, _field, _leaves, _validate
 
 __all__ = ["evaluate_car", "batchable"]
 
@@ -454,18 +452,8 @@ def evaluate_car(base, paths, values, speeds=(10.0, 30.0), outputs=("bounce_acc_
     if not isinstance(base, Car):
         raise ParameterError("base", base, "must be a corner-form hisride Car "
                                            "(hisride.preset('full_car_roll_his'), ...)")
-    speeds = check_speeds(speeds)
-    keys = car_rms_keys(base)
-    if isinstance(outputs, str) or not hasattr(outputs, "__iter__"):
-        raise ParameterError("outputs", outputs, f"must be a sequence of {', '.join(keys)}")
-    outputs = tuple(outputs)
-    for o in outputs:
-        if o not in keys:
-            raise ParameterError("outputs", o, f"must be one of {', '.join(keys)}")
-    band = check_band(band_hz, finite="for the batched quadrature")
-    road = Road() if road is None else check_road(road)
-    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-6 <= rtol <= 0.05:
-        raise ParameterError("rtol", rtol, "must be a number in [1e-6, 0.05]")
+    speeds, outputs, band, road = _check_call(speeds, outputs, car_rms_keys(base), band_hz,
+                                              road, rtol)
     data = vehicle_dict(base)
     leaves = _leaves(data)
     paths, vals, concrete = _validate(paths, values, data, leaves, _BOUNDS)
@@ -473,10 +461,7 @@ def evaluate_car(base, paths, values, speeds=(10.0, 30.0), outputs=("bounce_acc_
     if not batchable(base, flat):
         return evaluate_reference(data, paths, vals, speeds, outputs, band, road, rtol)
     n = vals.shape[0]
-    params = dict(leaves)
-    for col, cps in enumerate(concrete):
-        for cp in cps:
-            params[cp] = vals[:, col].copy()
+    params = _design_params(leaves, concrete, vals)
     errors = _row_errors(vals, concrete, n)
     model = _Model(base, data, params, set(flat), n)
     model.precharge_errors(errors)

@@ -48,6 +48,28 @@ def _field(path: str) -> str:
     return path.rsplit(".", 1)[-1]
 
 
+def _check_call(speeds, outputs, keys, band_hz, road, rtol):
+    """(speeds, outputs, band, road) of an evaluator's call, checked: distinct
+    ``outputs`` among ``keys``, a finite band, rtol in [1e-6, 0.05]."""
+    from ...ride import check_road, check_speeds
+    from ...road import Road
+    from ...vehicle import check_band
+    speeds = check_speeds(speeds)
+    if isinstance(outputs, str) or not hasattr(outputs, "__iter__"):
+        raise ParameterError("outputs", outputs, f"must be a sequence of {', '.join(keys)}")
+    outputs = tuple(outputs)
+    for o in outputs:
+        if o not in keys:
+            raise ParameterError("outputs", o, f"must be one of {', '.join(keys)}")
+    if not outputs or len(set(outputs)) != len(outputs):
+        raise ParameterError("outputs", outputs, "must be a non-empty sequence of distinct outputs")
+    band = check_band(band_hz, finite="for the batched quadrature")
+    road = Road() if road is None else check_road(road)
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-6 <= rtol <= 0.05:
+        raise ParameterError("rtol", rtol, "must be a number in [1e-6, 0.05]")
+    return speeds, outputs, band, road
+
+
 def _validate(paths, values, data, leaves, bounds=FIELD_BOUNDS):
     """Concrete paths per parameter column, the values array, checks of the call
     (every concrete path a number of the file whose field has ``bounds``)."""
@@ -73,6 +95,16 @@ def _validate(paths, values, data, leaves, bounds=FIELD_BOUNDS):
                                      f"names {cp}, which is not a parameter of the ride model")
         concrete.append(cps)
     return paths, vals, concrete
+
+
+def _design_params(leaves: dict, concrete, vals) -> dict:
+    """{concrete path: value or (n,) column}: the base file's numbers with each
+    parameter column set on every concrete path it names."""
+    params = dict(leaves)
+    for col, cps in enumerate(concrete):
+        for cp in cps:
+            params[cp] = vals[:, col].copy()
+    return params
 
 
 def _check_modelled(model, paths, concrete) -> None:
