@@ -20,8 +20,9 @@ through ``run_sweep`` on 1 and 2 embedded Dask workers (goal: 2 workers
 >= 1.7 x one), their tables compared, and the largest worker's memory
 (``--no-workers`` skips this part).  Also the full car: designs/s of
 :func:`hisride.sweep.batch.car.evaluate_car` on ``full_car_roll_his`` (valves,
-accumulators, springs and mass; and the mechanics alone) beside the reference
-per-design loop, and their worst difference.  The machine's load average is printed too: on a shared machine another
+accumulators, springs and mass; the mechanics alone; and with pipe diameters
+and lengths too) beside the reference per-design loop, and their worst
+difference.  The machine's load average is printed too: on a shared machine another
 process on the sibling core slows the numbers down.  Prints JSON.
 """
 import os
@@ -174,6 +175,10 @@ BOX_FULL = {
     "corners[*].spring_stiffness": (9e3, 3e4, False),
     "body.mass": (900.0, 1500.0, False),
 }
+BOX_FULL_PIPES = dict(BOX_FULL, **{
+    f"{FULL}.edges[*].elements[1].diameter": (0.012, 0.032, True),
+    f"{FULL}.edges[1].elements[1].length": (0.5, 3.0, True),
+})
 FULL_OUTPUTS = ("bounce_acc_wk", "roll_acc_we", "pitch_acc_we", "tyre_force_fl",
                 "deflection_fl")
 
@@ -202,6 +207,10 @@ def full_car(n=2000, n_check=6):
         float(np.nanmax(np.abs(got.columns[k] / ref.columns[k] - 1))) for k in ref.columns)
     out["speedup_vs_reference"] = out["hydraulics_and_mechanics_designs_per_s"] / \
         out["reference_designs_per_s"]
+    # line sizes too: the friction factor per design
+    pp, vp = list(BOX_FULL_PIPES), sample(BOX_FULL_PIPES, n, rng, symmetric_springs=False)
+    t = median_time(lambda: evaluate_car(car, pp, vp, SPEEDS, FULL_OUTPUTS), repeat=1, warmup=0)
+    out["plus_pipe_diameters_lengths_designs_per_s"] = n / t
     return out
 
 

@@ -66,6 +66,18 @@ def test_one_edge_one_tap_and_a_precharge():
            evaluate_reference(car, paths, vals, SPEEDS, keys, (0.0, 20.0), ROAD))
 
 
+def test_line_sizes_pipe_lengths_and_diameters():
+    car = hisride.preset("full_car_roll_his")
+    pipe = "hydraulics.circuits[*].edges[{}].elements[1].{}"
+    paths = [pipe.format("*", "diameter"), pipe.format(1, "length"),
+             "hydraulics.circuits[0].edges[0].elements[1].length"]
+    vals = _box(np.random.default_rng(7), [0.012, 0.5, 0.4], [0.032, 3.0, 2.5], 3,
+                [True, True, True])
+    keys = ["bounce_acc_wk", "roll_acc_we", "pitch_acc_we", "tyre_force_fl", "deflection_rr"]
+    batch = evaluate_car(car, paths, vals, SPEEDS, keys)
+    _agree(batch, evaluate_reference(car, paths, vals, SPEEDS, keys, (0.0, 20.0), ROAD))
+
+
 def test_a_precharged_accumulator_and_its_limit():
     from hisride.sweep.paths import build, vehicle_dict
     data = vehicle_dict(hisride.preset("full_car_roll_his"))

@@ -120,7 +120,7 @@ def _pipe_matrix(p: Pipe, fluid: Fluid, s: np.ndarray, cache: dict):
     return cache[p]
 
 
-def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict, resistances=None):
+def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict, values=None):
     """The chain T - I = [[e, b], [c, f]] of a series of Valves and Pipes.
 
     Returns (e, b, c, f) = (a - 1, b, c, d - 1), built without cancellation
@@ -129,18 +129,18 @@ def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict, resistance
 
         (I + E1)(I + E2) - I = E1 + E2 + E1 E2.
 
-    ``resistances`` (one entry per element, None for "the element's own"):
-    valve resistances to use instead, scalars or arrays broadcasting against
-    ``s`` (a batch of designs, e.g. shape (n_designs, 1)); then nothing is cached.
+    ``values`` (one entry per element, None for "the element's own"): a
+    valve's resistance, or a pipe's {"length": .., "diameter": ..} (either or
+    both), to use instead, scalars or arrays broadcasting against ``s`` (a
+    batch of designs, e.g. shape (n_designs, 1)); then nothing is cached.
     """
     key = ("graph-excess", tuple(elements))
-    if resistances is None and key in cache:
+    if values is None and key in cache:
         return cache[key]
     total = None
     for k, element in enumerate(elements):
         if isinstance(element, Valve):
-            r = element.resistance if resistances is None or resistances[k] is None \
-                else resistances[k]
+            r = element.resistance if values is None or values[k] is None else values[k]
             if total is None:
                 zero = np.zeros(np.broadcast(s, r).shape, dtype=complex)
                 total = (zero, zero + r, zero, zero)
@@ -150,7 +150,10 @@ def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict, resistance
             continue
         if not isinstance(element, Pipe):
             raise ParameterError("element", element, "must be a Valve or a Pipe")
-        a2, b2, c2, _ = _pipe_matrix(element, fluid, s, cache)
+        if values is None or values[k] is None:
+            a2, b2, c2, _ = _pipe_matrix(element, fluid, s, cache)
+        else:
+            a2, b2, c2, _ = _pipe_values(element, values[k], fluid, s, cache)
         # cosh G - 1 = sinh^2 G / (cosh G + 1), or directly where cosh G ~ -1
         plus = a2 + 1
         e2 = b2 * c2 / plus
@@ -163,9 +166,27 @@ def _excess_chain(elements, fluid: Fluid, s: np.ndarray, cache: dict, resistance
             e, b, c, f = total
             total = (e + e2 * (1 + e) + b * c2, b * (1 + e2) + b2 * (1 + e),
                      c * (1 + e2) + c2 * (1 + f), f + e2 * (1 + f) + c * b2)
-    if resistances is None:
+    if values is None:
         cache[key] = total
     return total
+
+
+def _pipe_values(p: Pipe, given: dict, fluid: Fluid, s: np.ndarray, cache: dict):
+    """The pipe's (a, b, c, d) with its length and/or diameter replaced by
+    ``given`` (arrays over a batch of designs); the friction factor is the
+    pipe's own (cached) unless the diameter changes."""
+    from types import SimpleNamespace
+    length = given.get("length", p.length)
+    if "diameter" in given:
+        radius = 0.5 * np.asarray(given["diameter"], dtype=float)
+        stand_in = SimpleNamespace(length=length, radius=radius, area=np.pi * radius ** 2,
+                                   friction=p.friction)
+        return el.pipe(stand_in, fluid, s)
+    key = ("friction", p.radius, p.friction)
+    if key not in cache and p.friction != "lossless":
+        cache[key] = el.pipe_friction_factor(p, fluid, np.where(s == 0, 1.0, s))
+    stand_in = SimpleNamespace(length=length, radius=p.radius, area=p.area, friction=p.friction)
+    return el.pipe(stand_in, fluid, s, cache.get(key))
 
 
 def edge_admittance(edge: Edge, fluid: Fluid, s, cache: dict | None = None) -> np.ndarray:
@@ -253,17 +274,17 @@ def tap_admittance(tap: Tap, fluid: Fluid, s, cache: dict | None = None) -> np.n
 
 
 def _tap_over_s(tap: Tap, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray,
-                cache: dict, resistances=None, capacitance=None) -> np.ndarray:
+                cache: dict, values=None, capacitance=None) -> np.ndarray:
     """Y_tap / s = (c / s + d C_acc) / (a + b s C_acc) [m^3/Pa]; ``s_safe`` is
     ``s`` with its zeros replaced by 1 (those points are not used).  With
-    ``resistances`` (as :func:`_excess_chain`) or ``capacitance`` (C_acc
+    ``values`` (as :func:`_excess_chain`) or ``capacitance`` (C_acc
     [m^3/Pa], scalar or array broadcasting against ``s``) given, those instead
     of the tap's own."""
     cap = tap.branch.accumulator.capacitance if capacitance is None else capacitance
-    if resistances is None:
+    if values is None:
         a, b, c, d = _tap_chain(tap, fluid, s, cache)
     elif tap.branch.elements:
-        e, b, c, f = _excess_chain(tap.branch.elements, fluid, s, cache, resistances)
+        e, b, c, f = _excess_chain(tap.branch.elements, fluid, s, cache, values)
         a, d = 1 + e, 1 + f
     else:
         a, b, c, d = 1.0, 0.0, 0.0, 1.0
@@ -328,15 +349,15 @@ def signature(net: Network, hyd: CarHydraulics) -> tuple:
 # --------------------------------------------------------------------- nodal analysis
 
 def _edge_over_s(edge: Edge, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray, cache: dict,
-                 resistances=None):
+                 values=None):
     """Y_edge / s as (1/(s b), (d - 1)/(s b), (a - 1)/(s b)): the weight and the
     shunt parts at ends a and b [m^3/Pa]; finite junk where s = 0 (unused).
-    ``resistances``: as :func:`_excess_chain` (not cached)."""
+    ``values``: as :func:`_excess_chain` (not cached)."""
     key = ("graph-edge/s", edge.elements)
-    if resistances is not None or key not in cache:
-        e, b, c, f = _excess_chain(edge.elements, fluid, s, cache, resistances)
+    if values is not None or key not in cache:
+        e, b, c, f = _excess_chain(edge.elements, fluid, s, cache, values)
         g = 1.0 / (s_safe * np.where(s == 0, 1.0, b))
-        if resistances is not None:
+        if values is not None:
             return g, f * g, e * g
         cache[key] = (g, f * g, e * g)
     return cache[key]
@@ -353,8 +374,8 @@ def _nodal(net: Network, hyd: CarHydraulics, s: np.ndarray, cache: dict,
     the row sums [m^3/Pa].  Frequency is the last axis, so every update is a
     contiguous vector operation.
 
-    ``overrides`` (a batch of designs): {("edge", i): resistances,
-    ("tap", j): (resistances, capacitance)} for edge i and tap j of the
+    ``overrides`` (a batch of designs): {("edge", i): values,
+    ("tap", j): (values, capacitance)} for edge i and tap j of the
     network (as :func:`_excess_chain` and :func:`_tap_over_s`), with arrays
     broadcasting against ``s`` to ``shape`` (the trailing shape of w and u,
     e.g. (n_designs, n)).

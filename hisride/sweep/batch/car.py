@@ -14,12 +14,13 @@ Method
   leaf the derivative matrices are one difference of the base car's matrices
   (``_Affine``), and a design's matrices are the base's plus the weighted
   sum of them: a small matrix product over the design axis.
-* **Hydraulics.**  Valve resistances (of edges and taps) and accumulators
-  (gas volume, pressure, polytropic index, precharge) change the circuits'
-  multi-port volume stiffness s Z(s); the network solver of
-  :mod:`hisride.hydraulics.graph` (nodal analysis, junctions eliminated) runs
-  on the flattened (design, frequency) axis with those values as arrays.
-  Pipes are frequency-only and shared.  Without a varied hydraulic leaf the
+* **Hydraulics.**  Valve resistances and pipe lengths and diameters (of
+  edges and taps) and accumulators (gas volume, pressure, polytropic index,
+  precharge) change the circuits' multi-port volume stiffness s Z(s); the
+  network solver of :mod:`hisride.hydraulics.graph` (nodal analysis,
+  junctions eliminated) runs on the flattened (design, frequency) axis with
+  those values as arrays.  A pipe whose diameter is fixed keeps its
+  frequency-only friction factor; pipes nothing varies are shared.  Without a varied hydraulic leaf the
   base car's K_his(s) serves every design.
 * **Solve.**  D(s) with frequency last, the unpivoted LDL^T of
   :func:`hisride.car.model._ldl_solve_t` (pivoted where a pivot cancels).
@@ -41,11 +42,12 @@ Which paths are batched
 ``body.mass``, ``body.roll_inertia``, ``body.pitch_inertia``;
 ``corners[i].unsprung_mass | tyre_stiffness | tyre_damping |
 spring_stiffness | damper``; ``anti_roll_bars[i].stiffness``; in graph-form
-circuits ``...edges[i].elements[k].resistance`` (or ``laminar_resistance``),
-``...taps[j].elements[k].resistance`` and ``...taps[j].accumulator.<field>``;
-the handling-only fields (no ride number depends on them).  Any other path
-(geometry, cylinders, pipes, the fluid, chain-form circuits) makes the call
-run on the reference evaluator, with the same result type.
+circuits a valve's ``...edges[i].elements[k].resistance`` (or
+``laminar_resistance``), a pipe's ``length`` and ``diameter`` there, the same
+in ``...taps[j].elements[k]``, and ``...taps[j].accumulator.<field>``; the
+handling-only fields (no ride number depends on them).  Any other path
+(geometry, cylinders, the fluid, chain-form circuits) makes the call run on
+the reference evaluator, with the same result type.
 """
 
 from __future__ import annotations
@@ -71,9 +73,9 @@ _AFFINE = re.compile(r"^(body\.(mass|roll_inertia|pitch_inertia)"
                      r"|spring_stiffness|damper)"
                      r"|anti_roll_bars\[\d+\]\.stiffness)$")
 _EDGE_R = re.compile(r"^hydraulics\.circuits\[(\d+)\]\.edges\[(\d+)\]\.elements\[(\d+)\]\."
-                     r"(resistance|laminar_resistance)$")
+                     r"(resistance|laminar_resistance|length|diameter)$")
 _TAP_R = re.compile(r"^hydraulics\.circuits\[(\d+)\]\.taps\[(\d+)\]\.elements\[(\d+)\]\."
-                    r"(resistance|laminar_resistance)$")
+                    r"(resistance|laminar_resistance|length|diameter)$")
 _TAP_ACC = re.compile(r"^hydraulics\.circuits\[(\d+)\]\.taps\[(\d+)\]\.accumulator\."
                       r"(gas_volume|pressure|polytropic_index|precharge_pressure"
                       r"|precharge_volume)$")
@@ -119,14 +121,24 @@ class _Model:
             self.deriv.append([(np.asarray(m(moved), dtype=float) - m0) / step
                                for m, m0 in zip(mats, self.mats0)])
             self.coef.append(np.broadcast_to(params[cp], (n,)) - x0)
-        self.hyd = {}                                 # (circuit, kind, index) -> values
+        # (circuit, "edge" | "tap", index) -> {element index: value (a valve's
+        # resistance) or {"length", "diameter"} (a pipe's)}; (circuit, "acc",
+        # tap) -> {accumulator field: value}; values (n,)
+        self.hyd = {}
         for cp in sorted(varied):
             for pat, kind in ((_EDGE_R, "edge"), (_TAP_R, "tap"), (_TAP_ACC, "acc")):
                 m = pat.match(cp)
-                if m:
-                    c, i = int(m.group(1)), int(m.group(2))
-                    self.hyd.setdefault((c, kind, i), {})[m.group(3)] = \
-                        np.broadcast_to(params[cp], (n,))
+                if not m:
+                    continue
+                c, i = int(m.group(1)), int(m.group(2))
+                value = np.broadcast_to(params[cp], (n,))
+                entry = self.hyd.setdefault((c, kind, i), {})
+                if kind == "acc":
+                    entry[m.group(3)] = value
+                elif m.group(4) in ("length", "diameter"):
+                    entry.setdefault(int(m.group(3)), {})[m.group(4)] = value
+                else:
+                    entry[int(m.group(3))] = value
         self.params = params
 
     def precharge_errors(self, err: np.ndarray) -> None:
@@ -158,22 +170,27 @@ class _Model:
     def _overrides(self, circuit: int, net, rows: np.ndarray):
         """{("edge", i): resistances, ("tap", j): (resistances, C_acc)} of a
         circuit for the designs ``rows`` (arrays of shape (len(rows), 1))."""
+        def per_element(fields, elements):
+            out = []
+            for k in range(len(elements)):
+                v = fields.get(k)
+                if isinstance(v, dict):
+                    out.append({f: x[rows][:, None] for f, x in v.items()})
+                else:
+                    out.append(None if v is None else v[rows][:, None])
+            return out
+
         out = {}
-        for (c, kind, i), fields in self.hyd.items():
-            if c != circuit:
-                continue
-            if kind == "edge":
-                out[("edge", i)] = [None if str(k) not in fields else
-                                    fields[str(k)][rows][:, None]
-                                    for k in range(len(net.edges[i].elements))]
+        for i, edge in enumerate(net.edges):
+            fields = self.hyd.get((circuit, "edge", i))
+            if fields is not None:
+                out[("edge", i)] = per_element(fields, edge.elements)
         for j, tap in enumerate(net.taps):
             res_f = self.hyd.get((circuit, "tap", j))
             acc_f = self.hyd.get((circuit, "acc", j))
             if res_f is None and acc_f is None:
                 continue
-            res = None if res_f is None else [
-                None if str(k) not in res_f else res_f[str(k)][rows][:, None]
-                for k in range(len(tap.branch.elements))]
+            res = None if res_f is None else per_element(res_f, tap.branch.elements)
             cap = None if acc_f is None else self._capacitance(tap, acc_f, rows)[:, None]
             out[("tap", j)] = (res, cap)
         return out
@@ -230,6 +247,7 @@ class _Model:
         out = np.zeros((rows.size, self.nd, self.nd))
         if hyd is None:
             return out
+        beta = hyd.fluid.bulk_modulus
         for c, net in enumerate(hyd.circuits):
             total = np.full(rows.size, graph.network_capacitance(net, hyd))
             for j, tap in enumerate(net.taps):
@@ -237,28 +255,33 @@ class _Model:
                 if acc_f is not None:
                     total += self._capacitance(tap, acc_f, rows) - \
                         tap.branch.accumulator.capacitance
+            # a pipe's volume is capacitance too: V / beta
+            chains = [(("edge", i), e.elements) for i, e in enumerate(net.edges)] + \
+                [(("tap", j), t.branch.elements) for j, t in enumerate(net.taps)]
+            for (kind, i), elements in chains:
+                for k, v in self.hyd.get((c, kind, i), {}).items():
+                    if isinstance(v, dict):
+                        p = elements[k]
+                        length = v.get("length", np.full(self.n, p.length))[rows]
+                        diam = v.get("diameter", np.full(self.n, p.diameter))[rows]
+                        total += (np.pi / 4 * diam ** 2 * length - p.volume) / beta
             col = graph.displacement_matrix(self.base, net).sum(axis=0)
             out += np.outer(col, col)[None] / total[:, None, None]
         return out
 
 
-def _same(a: dict, b: dict) -> bool:
-    """Two circuits' overrides hold the same values."""
-    def flat(v):
-        return [x for x in (v if isinstance(v, (list, tuple)) else [v])]
-    if a.keys() != b.keys():
-        return False
-    for k in a:
-        xs, ys = a[k], b[k]
-        if k[0] == "tap":
-            xs = list(xs[0] or []) + [xs[1]]
-            ys = list(ys[0] or []) + [ys[1]]
-        if len(flat(xs)) != len(flat(ys)):
-            return False
-        for x, y in zip(flat(xs), flat(ys)):
-            if (x is None) != (y is None) or (x is not None and not np.array_equal(x, y)):
-                return False
-    return True
+def _same(x, y) -> bool:
+    """Two circuits' overrides (dicts, lists, tuples of arrays, None) hold the
+    same values."""
+    if x is None or y is None:
+        return x is y
+    if isinstance(x, dict) or isinstance(y, dict):
+        return isinstance(x, dict) and isinstance(y, dict) and x.keys() == y.keys() and \
+            all(_same(x[k], y[k]) for k in x)
+    if isinstance(x, (list, tuple)) or isinstance(y, (list, tuple)):
+        return isinstance(x, (list, tuple)) and isinstance(y, (list, tuple)) and \
+            len(x) == len(y) and all(_same(a, b) for a, b in zip(x, y))
+    return bool(np.array_equal(x, y))
 
 
 # --------------------------------------------------------------------- the grid
