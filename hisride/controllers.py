@@ -848,15 +848,16 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
         raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
     plant = lti(v, actuators=True, band_hz=(lo, hi)) if sys is None else _check_plant(sys)
     cl = closed_loop(v, k, sys=plant)
-    poles = np.linalg.eigvals(np.asarray(cl.A))
-    if poles.size and np.max(poles.real) >= 0:
+    lam, vec = np.linalg.eig(np.asarray(cl.A))
+    if lam.size and np.max(lam.real) >= 0:
         raise ModelError(f"the closed loop of {v.name!r} with controller {k.name!r} is "
-                         f"unstable (max Re(pole) = {np.max(poles.real):.3g} 1/s)")
+                         f"unstable (max Re(pole) = {np.max(lam.real):.3g} 1/s)")
+    poles = lam
     values = {}
     modal = None
     if method == "h2":
         from .car.h2 import MODAL_COND_LIMIT, ModalPlant
-        modal = ModalPlant(cl)   # stable: checked above
+        modal = ModalPlant(cl, (lam, vec))   # stable: checked above
         if modal.cond > MODAL_COND_LIMIT:
             modal = None         # nearly defective: the Gramian's matrix-log path
     for speed in speeds:

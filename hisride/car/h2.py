@@ -232,20 +232,26 @@ class ModalPlant:
     system : control.StateSpace
         The plant itself.
     cond : float
-        Condition number of the eigenvector matrix V.
+        Condition number (1-norm) of the eigenvector matrix V.
     """
 
-    def __init__(self, system: control.StateSpace):
+    def __init__(self, system: control.StateSpace, eig=None):
         a, b, c, d = (np.asarray(m, dtype=float) for m in
                       (system.A, system.B, system.C, system.D))
-        lam, vec = np.linalg.eig(a)
+        # ``eig``: (eigenvalues, eigenvectors) of A when the caller has them
+        lam, vec = np.linalg.eig(a) if eig is None else eig
         if lam.size and np.max(lam.real) >= 0:
             raise ModelError(f"the plant is not asymptotically stable (max Re(pole) = "
                              f"{np.max(lam.real):.3g} 1/s): its H2 norm is infinite")
         self.system = system
         self.poles = lam
-        self.cond = float(np.linalg.cond(vec)) if lam.size else 1.0
-        self.left = np.linalg.solve(vec, b.astype(complex)) if lam.size else np.zeros((0, b.shape[1]))
+        if lam.size:
+            vinv = np.linalg.inv(vec)
+            # the 1-norm condition number (within a factor n of the 2-norm's; no SVD)
+            self.cond = float(np.linalg.norm(vec, 1) * np.linalg.norm(vinv, 1))
+            self.left = vinv @ b
+        else:
+            self.cond, self.left = 1.0, np.zeros((0, b.shape[1]))
         self.right = c @ vec
         self.d = d
         self.inputs = list(system.input_labels)
