@@ -78,6 +78,20 @@ def test_line_sizes_pipe_lengths_and_diameters():
     _agree(batch, evaluate_reference(car, paths, vals, SPEEDS, keys, (0.0, 20.0), ROAD))
 
 
+def test_cylinders_bore_rod_and_chambers():
+    car = hisride.preset("full_car_roll_his")
+    cyl = "hydraulics.cylinders.{}.{}"
+    paths = [[cyl.format(c, "bore") for c in ("fl", "fr", "rl", "rr")], cyl.format("rl", "rod"),
+             cyl.format("fr", "volume_lower")]
+    vals = np.vstack([_box(np.random.default_rng(8), [0.035, 0.015, 1e-4], [0.065, 0.03, 4e-4],
+                           2, [False, False, True]),
+                      [[0.035, 0.04, 2e-4]]])        # rod wider than the bore
+    keys = ["bounce_acc_wk", "roll_acc_we", "pitch_acc_we", "tyre_force_rl", "deflection_fr"]
+    batch = evaluate_car(car, paths, vals, SPEEDS, keys)
+    assert "cylinders.rl.rod" in batch.error[-1] and "bore" in batch.error[-1]
+    _agree(batch, evaluate_reference(car, paths, vals, SPEEDS, keys, (0.0, 20.0), ROAD))
+
+
 def test_a_precharged_accumulator_and_its_limit():
     from hisride.sweep.paths import build, vehicle_dict
     data = vehicle_dict(hisride.preset("full_car_roll_his"))

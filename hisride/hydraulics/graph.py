@@ -376,7 +376,8 @@ def _nodal(net: Network, hyd: CarHydraulics, s: np.ndarray, cache: dict,
 
     ``overrides`` (a batch of designs): {("edge", i): values,
     ("tap", j): (values, capacitance)} for edge i and tap j of the
-    network (as :func:`_excess_chain` and :func:`_tap_over_s`), with arrays
+    network (as :func:`_excess_chain` and :func:`_tap_over_s`) and
+    {("chambers",): the ports' chamber capacitances V / beta}, with arrays
     broadcasting against ``s`` to ``shape`` (the trailing shape of w and u,
     e.g. (n_designs, n)).
     """
@@ -399,7 +400,10 @@ def _nodal(net: Network, hyd: CarHydraulics, s: np.ndarray, cache: dict,
     for k, tap in enumerate(net.taps):
         res, cap = overrides.get(("tap", k), (None, None))
         u[index[tap.node]] += _tap_over_s(tap, fluid, s, s_safe, cache, res, cap)
-    u[len(junctions):] += _chamber_capacitance(net, hyd).reshape((-1,) + (1,) * len(shape))
+    chambers = overrides.get(("chambers",))
+    if chambers is None:
+        chambers = _chamber_capacitance(net, hyd).reshape((-1,) + (1,) * len(shape))
+    u[len(junctions):] += chambers
     return w, u, len(junctions)
 
 

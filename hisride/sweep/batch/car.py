@@ -45,9 +45,12 @@ spring_stiffness | damper``; ``anti_roll_bars[i].stiffness``; in graph-form
 circuits a valve's ``...edges[i].elements[k].resistance`` (or
 ``laminar_resistance``), a pipe's ``length`` and ``diameter`` there, the same
 in ``...taps[j].elements[k]``, and ``...taps[j].accumulator.<field>``; the
-handling-only fields (no ride number depends on them).  Any other path
-(geometry, cylinders, the fluid, chain-form circuits) makes the call run on
-the reference evaluator, with the same result type.
+handling-only fields (no ride number depends on them); the cylinders'
+``hydraulics.cylinders.<corner>.bore | rod | volume_lower | volume_upper``
+(the ports' areas scale s Z per design, W = diag(a) L; the chambers'
+compressibility is a shunt at the ports).  Any other path (geometry, the
+fluid, chain-form circuits) makes the call run on the reference evaluator,
+with the same result type.
 """
 
 from __future__ import annotations
@@ -76,6 +79,8 @@ _EDGE_R = re.compile(r"^hydraulics\.circuits\[(\d+)\]\.edges\[(\d+)\]\.elements\
                      r"(resistance|laminar_resistance|length|diameter)$")
 _TAP_R = re.compile(r"^hydraulics\.circuits\[(\d+)\]\.taps\[(\d+)\]\.elements\[(\d+)\]\."
                     r"(resistance|laminar_resistance|length|diameter)$")
+_CYL = re.compile(r"^hydraulics\.cylinders\.([A-Za-z_][A-Za-z0-9_]*)\."
+                  r"(bore|rod|volume_lower|volume_upper)$")
 _TAP_ACC = re.compile(r"^hydraulics\.circuits\[(\d+)\]\.taps\[(\d+)\]\.accumulator\."
                       r"(gas_volume|pressure|polytropic_index|precharge_pressure"
                       r"|precharge_volume)$")
@@ -91,7 +96,7 @@ _BOUNDS = dict(FIELD_BOUNDS, stiffness=(0.0, 1e14))
 
 def batchable(base: Car, concrete) -> bool:
     """Whether every concrete path is one :func:`evaluate_car` batches."""
-    return all(_AFFINE.match(cp) or _EDGE_R.match(cp) or _TAP_R.match(cp)
+    return all(_AFFINE.match(cp) or _EDGE_R.match(cp) or _TAP_R.match(cp) or _CYL.match(cp)
                or _TAP_ACC.match(cp) or _field(cp) in _NO_RIDE_EFFECT for cp in concrete)
 
 
@@ -139,7 +144,54 @@ class _Model:
                     entry.setdefault(int(m.group(3)), {})[m.group(4)] = value
                 else:
                     entry[int(m.group(3))] = value
+        self.cyl = {}                                 # corner -> {cylinder field: (n,)}
+        for cp in sorted(varied):
+            m = _CYL.match(cp)
+            if m:
+                self.cyl.setdefault(m.group(1), {})[m.group(2)] = \
+                    np.broadcast_to(params[cp], (n,))
         self.params = params
+
+    def cylinder_errors(self, err: np.ndarray) -> None:
+        """A rod as wide as its bore (the Cylinder's own check) into ``err``."""
+        hyd = self.base.hydraulics
+        for corner, fields in self.cyl.items():
+            if not {"bore", "rod"} & set(fields):
+                continue
+            cyl = hyd.cylinder(corner)
+            bore = fields.get("bore", np.full(self.n, cyl.bore))
+            rod = fields.get("rod", np.full(self.n, cyl.rod))
+            for i in np.flatnonzero((rod >= bore) & np.equal(err, None)):
+                err[i] = str(ParameterError(f"hydraulics.cylinders.{corner}.rod", float(rod[i]),
+                                            f"must be smaller than the bore ({float(bore[i])} m)"))
+
+    def _ports(self, net, rows: np.ndarray):
+        """(signed areas (P, len(rows)) [m^2], chamber capacitances (P, len(rows))
+        [m^3/Pa]) of a circuit's ports, or None when no cylinder of theirs varies."""
+        hyd = self.base.hydraulics
+        if not any(p.split(".")[0] in self.cyl for p in net.ports):
+            return None
+        beta = hyd.fluid.bulk_modulus
+        areas, caps = [], []
+        for port in net.ports:
+            corner, chamber = port.split(".")
+            cyl, fields = hyd.cylinder(corner), self.cyl.get(corner, {})
+
+            def get(name, default):
+                return fields[name][rows] if name in fields else np.full(rows.size, default)
+
+            full = np.pi / 4 * get("bore", cyl.bore) ** 2
+            areas.append(full if chamber == "lower" else -(full - np.pi / 4 *
+                                                           get("rod", cyl.rod) ** 2))
+            caps.append(get(f"volume_{chamber}", cyl.volume(chamber)) / beta)
+        return np.array(areas), np.array(caps)
+
+    def _unit_rows(self, net) -> np.ndarray:
+        """The strut rows L_c of a circuit's ports' corners (P, nd): W = diag(a) L."""
+        from ...car.mechanics import strut_rows
+        rows = strut_rows(self.base)
+        index = {c: i for i, c in enumerate(self.base.corner_names)}
+        return np.array([rows[index[p.split(".")[0]]] for p in net.ports])
 
     def precharge_errors(self, err: np.ndarray) -> None:
         """A precharge above the static pressure (the Accumulator's own check):
@@ -217,7 +269,7 @@ class _Model:
         if hyd is None:
             return None
         nd = self.nd
-        if not self.hyd:
+        if not self.hyd and not self.cyl:            # one K_his(s) for every design
             kv_t, kron = graph.his_factors_t(self.base, s)
             k = (kron.T @ kv_t).reshape(nd, nd, 1, s.size)
             return np.broadcast_to(k, (nd, nd, rows.size, s.size))
@@ -225,19 +277,30 @@ class _Model:
         solved = []                  # [(signature, overrides, s Z, summed W (x) W)]
         for c, net in enumerate(hyd.circuits):
             over = self._overrides(c, net, rows)
-            wm = graph.displacement_matrix(self.base, net)
+            ports = self._ports(net, rows)
+            if ports is None:
+                wm = graph.displacement_matrix(self.base, net)
+                areas = None
+            else:             # W = diag(a) L per design: the areas go with s Z
+                wm, (areas, over[("chambers",)]) = self._unit_rows(net), \
+                    (ports[0], ports[1][:, :, None])
             kron = np.einsum("ia,jb->abij", wm, wm).reshape(nd * nd, -1)
             key = graph.signature(net, hyd)
             # a mirrored circuit with the same values (a [*] path) has the same s Z
-            twin = next((x for x in solved if x[0] == key and _same(x[1], over)), None)
+            twin = next((x for x in solved if x[0] == key and _same(x[1], over)
+                         and _same(x[2], areas)), None)
             if twin is not None:
-                twin[3] = twin[3] + kron
+                twin[4] = twin[4] + kron
                 continue
             w, u, nj = graph._nodal(net, hyd, s, cache, over, (rows.size, s.size))
             size = w.shape[0]
             sz = graph.port_volume_stiffness(w.reshape(size, size, -1), u.reshape(size, -1), nj)
-            solved.append([key, over, sz.reshape(-1, rows.size * s.size), kron])
-        total = sum(kron @ sz for _, _, sz, kron in solved)
+            if areas is not None:
+                n_ports = len(net.ports)
+                sz = sz.reshape(n_ports, n_ports, rows.size, s.size) * \
+                    (areas[:, None] * areas[None, :])[..., None]
+            solved.append([key, over, areas, sz.reshape(-1, rows.size * s.size), kron])
+        total = sum(kron @ sz for *_, sz, kron in solved)
         return total.reshape(nd, nd, rows.size, s.size)
 
     def his_static(self, rows: np.ndarray) -> np.ndarray:
@@ -265,8 +328,17 @@ class _Model:
                         length = v.get("length", np.full(self.n, p.length))[rows]
                         diam = v.get("diameter", np.full(self.n, p.diameter))[rows]
                         total += (np.pi / 4 * diam ** 2 * length - p.volume) / beta
-            col = graph.displacement_matrix(self.base, net).sum(axis=0)
-            out += np.outer(col, col)[None] / total[:, None, None]
+            ports = self._ports(net, rows)
+            if ports is None:
+                col = np.broadcast_to(graph.displacement_matrix(self.base, net).sum(axis=0),
+                                      (rows.size, self.nd))
+            else:
+                areas, caps = ports
+                col = areas.T @ self._unit_rows(net)            # (designs, nd): W^T 1
+                total += caps.sum(axis=0) - \
+                    sum(hyd.cylinder(p.split(".")[0]).volume(p.split(".")[1])
+                        for p in net.ports) / beta
+            out += col[:, :, None] * col[:, None, :] / total[:, None, None]
         return out
 
 
@@ -488,6 +560,7 @@ def evaluate_car(base, paths, values, speeds=(10.0, 30.0), outputs=("bounce_acc_
     errors = _row_errors(vals, concrete, n)
     model = _Model(base, data, params, set(flat), n)
     model.precharge_errors(errors)
+    model.cylinder_errors(errors)
 
     columns = {f"{o}@{v:g}": np.full(n, np.nan) for o in outputs for v in speeds}
     estimate = np.full(n, np.nan)
