@@ -49,7 +49,7 @@ handling-only fields (no ride number depends on them); the cylinders'
 ``hydraulics.cylinders.<corner>.bore | rod | volume_lower | volume_upper``
 (the ports' areas scale s Z per design, W = diag(a) L; the chambers'
 compressibility is a shunt at the ports).  Any other path (geometry, the
-fluid, chain-form circuits) makes the call run on the reference evaluator,
+fluid, the body points) makes the call run on the reference evaluator,
 with the same result type.
 """
 
