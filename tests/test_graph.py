@@ -313,3 +313,27 @@ def test_bad_input_raises_parameter_error():
         graph.edge_admittance(short, FLUID, 0.0)
     with pytest.raises(ParameterError, match="Tap"):
         graph.tap_admittance(short, FLUID, 1j)
+
+
+def test_a_batch_of_designs_equals_each_design_solved_alone():
+    from hisride.hydraulics.graph import batch_volume_stiffness, network_volume_stiffness
+    from hisride.sweep.paths import apply, build, vehicle_dict
+    car = hisride.preset("full_car_roll_his")
+    data = vehicle_dict(car)
+    edge = "hydraulics.circuits[0].edges[1].elements[{}].{}"
+    paths = [edge.format(0, "resistance"), edge.format(1, "diameter"),
+             "hydraulics.circuits[0].taps[0].accumulator.gas_volume"]
+    rows = np.array([[4e7, 0.015, 8e-4], [6e8, 0.03, 3e-3], [1.5e8, 0.025, 1.6e-3]])
+    s = 2j * np.pi * np.linspace(0.1, 40.0, 57)
+    net, hyd = car.hydraulics.circuits[0], car.hydraulics
+    tap = net.taps[0].branch.accumulator
+    caps = rows[:, 2] / (tap.polytropic_index * tap.pressure)
+    over = {("edge", 1): [rows[:, 0][:, None], {"diameter": rows[:, 1][:, None]}],
+            ("tap", 0): (None, caps[:, None])}
+    got = batch_volume_stiffness(net, hyd, s, over, len(rows))
+    for b, row in enumerate(rows):
+        one = build(apply(data, paths, row)).hydraulics
+        want = network_volume_stiffness(one.circuits[0], one, s).transpose(1, 2, 0)
+        # the same arithmetic, only broadcast: rounding
+        np.testing.assert_allclose(got[:, :, b], want, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(got[:, :, b], np.swapaxes(got[:, :, b], 0, 1), rtol=1e-14)

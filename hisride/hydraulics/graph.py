@@ -82,7 +82,7 @@ from . import elements as el
 
 __all__ = ["edge_admittance", "tap_admittance", "network_capacitance",
            "network_volume_stiffness", "port_areas", "displacement_matrix", "his_stiffness",
-           "his_factors", "his_factors_t"]
+           "his_factors", "his_factors_t", "batch_volume_stiffness"]
 
 
 # --------------------------------------------------------------------- input checks
@@ -497,6 +497,45 @@ def network_volume_stiffness(net: Network, hyd: CarHydraulics, s,
     _check(hyd, CarHydraulics, "hyd")
     return np.ascontiguousarray(_volume_stiffness_t(net, hyd, _laplace(s), cache)
                                 .transpose(2, 0, 1))
+
+
+def batch_volume_stiffness(net: Network, hyd: CarHydraulics, s, overrides: dict,
+                           n_designs: int, cache: dict | None = None) -> np.ndarray:
+    """s Z(s) of one network for a batch of designs whose elements differ.
+
+    The solve of :func:`network_volume_stiffness` on the flattened
+    (design, frequency) axis, with the values ``overrides`` gives per design
+    (see :func:`_nodal`: valve resistances, pipe lengths and diameters,
+    accumulator capacitances, chamber capacitances; arrays of shape
+    (n_designs, 1) or (P, n_designs, 1)).
+
+    Parameters
+    ----------
+    net : Network
+    hyd : CarHydraulics
+    s : array_like of complex, shape (n,)
+        Non-zero Laplace variable [rad/s] (the static limit is
+        1 1^T / C_total, per design).
+    overrides : dict
+    n_designs : int
+    cache : dict, optional
+        Shared frequency-only element results (pipes nothing varies).
+
+    Returns
+    -------
+    ndarray of complex, shape (P, P, n_designs, n)
+    """
+    _check(net, Network, "net")
+    _check(hyd, CarHydraulics, "hyd")
+    s = _laplace(s)
+    if np.any(s == 0):
+        raise ParameterError("s", 0, "must be non-zero for a batch (its static limit is "
+                                     "1 1^T / C_total per design)")
+    w, u, nj = _nodal(net, hyd, s, {} if cache is None else cache, overrides,
+                      (n_designs, s.size))
+    size, ports = w.shape[0], len(net.ports)
+    out = port_volume_stiffness(w.reshape(size, size, -1), u.reshape(size, -1), nj)
+    return out.reshape(ports, ports, n_designs, s.size)
 
 
 def _volume_stiffness_t(net: Network, hyd: CarHydraulics, s: np.ndarray, cache) -> np.ndarray:

@@ -228,13 +228,9 @@ class _Model:
             if twin is not None:
                 twin[4] = twin[4] + kron
                 continue
-            w, u, nj = graph._nodal(net, hyd, s, cache, over, (rows.size, s.size))
-            size = w.shape[0]
-            sz = graph.port_volume_stiffness(w.reshape(size, size, -1), u.reshape(size, -1), nj)
+            sz = graph.batch_volume_stiffness(net, hyd, s, over, rows.size, cache)
             if areas is not None:
-                n_ports = len(net.ports)
-                sz = sz.reshape(n_ports, n_ports, rows.size, s.size) * \
-                    (areas[:, None] * areas[None, :])[..., None]
+                sz = sz * (areas[:, None] * areas[None, :])[..., None]
             solved.append([key, over, areas, sz.reshape(-1, rows.size * s.size), kron])
         total = sum(kron @ sz for *_, sz, kron in solved)
         return total.reshape(nd, nd, rows.size, s.size)
