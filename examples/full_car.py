@@ -7,7 +7,8 @@ frequency).
 
 Prints the stiffness table (bars that give the roll stiffness also resist
 warp; the HIS does not), the roll mode of each car (the HIS damps it) and the
-ride table at 20 m/s, and writes the stiffness bars, the mode shapes and the
+ride table at 20 m/s (by quadrature of the exact model and by H2 with the
+exact axle delay), and writes the stiffness bars, the mode shapes and the
 wheelbase-filtering figure.
 """
 import sys
@@ -20,6 +21,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 import hisride  # noqa: E402
+from hisride.car.h2 import car_rms_h2  # noqa: E402
 from hisride.car.ride import car_rms_quadrature, filtering_speeds, rms_against_speed  # noqa: E402
 from hisride.plots import (plot_mode_shapes, plot_stiffness_bars,  # noqa: E402
                            plot_wheelbase_filtering, save)
@@ -43,8 +45,11 @@ def main(out="full-car"):
     road = hisride.Road()
     for n, c in cars.items():
         rms = car_rms_quadrature(c, road, 20.0)
+        h2 = car_rms_h2(c, road, 20.0)          # LTI model, the rear road wheelbase/V later
+        worst = max(abs(h2[k] / rms[k] - 1) for k in rms)
         print(f"{n} at 20 m/s: Wk heave {rms['bounce_acc_wk']:.3f} m/s^2, We roll "
-              f"{rms['roll_acc_we']:.3f} rad/s^2, driver {rms['point_acc_wk_driver']:.3f} m/s^2")
+              f"{rms['roll_acc_we']:.3f} rad/s^2, driver {rms['point_acc_wk_driver']:.3f} m/s^2 "
+              f"(H2 within {100 * worst:.2f} %)")
     fig, _ = plot_stiffness_bars(tables)
     save(fig, out / "stiffness.png")
     fig, _ = plot_mode_shapes(cars["his"], modes["his"])
