@@ -10,12 +10,16 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import hisride
 from hisride.car.ride import car_rms_keys
 from hisride.errors import ParameterError
 from hisride.sweep.batch.car import batchable, evaluate_car
 from hisride.sweep.reference import evaluate_reference
+
+from plausible import plausible_full_car
 
 ROAD = hisride.Road()
 SPEEDS = (10.0, 30.0)
@@ -167,3 +171,28 @@ def test_calls_are_checked():
 def test_a_sweep_of_a_full_car_runs_on_it():
     from hisride.sweep.runner import default_evaluator
     assert default_evaluator(hisride.preset("full_car_hydragas")) is evaluate_car
+
+
+@settings(max_examples=3, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_plausible_full_cars_match_the_reference(seed):
+    # any plausible corner layout and circuit values; designs vary the affine
+    # mechanics, every valve of the first circuit's first edge and its pipe
+    car = plausible_full_car(np.random.default_rng(seed))
+    rng = np.random.default_rng(seed + 7)
+    paths = ["corners[*].spring_stiffness", "body.mass"]
+    lo = [0.5 * car.corners[0].spring_stiffness, 0.8 * car.body.mass]
+    hi = [2.0 * car.corners[0].spring_stiffness, 1.25 * car.body.mass]
+    if car.hydraulics is not None and car.hydraulics.circuits[0].edges:
+        elements = car.hydraulics.circuits[0].edges[0].elements
+        for k, e in enumerate(elements):
+            name = "resistance" if hasattr(e, "resistance") else "length"
+            x = getattr(e, name)
+            paths.append(f"hydraulics.circuits[0].edges[0].elements[{k}].{name}")
+            lo.append(0.5 * x)
+            hi.append(2.0 * x)
+    vals = np.array(lo) + (np.array(hi) - np.array(lo)) * rng.uniform(size=(2, len(lo)))
+    keys = ["bounce_acc_wk", "roll_acc_we", "pitch_acc_we", f"tyre_force_{car.corners[0].name}"]
+    _agree(evaluate_car(car, paths, vals, (15.0,), keys),
+           evaluate_reference(car, paths, vals, (15.0,), keys, (0.0, 20.0), ROAD))
