@@ -304,10 +304,11 @@ def build_report(v: Vehicle, out="hisride-report", speeds=(10.0, 30.0), band_hz=
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        from .report_handling import handling_files
+        from .report_handling import handling_steps
         from .report_nonlinear import nonlinear_files
-        # the handling section reports once (roll) or three times (with yaw)
-        steps = 7 + {0: 0, 2: 1}.get(len(handling_files(v)), 3) + 2 * len(nonlinear_files(v))
+        # the handling section reports once (roll), twice (with yaw) or three times (and the
+        # HIS trade-off)
+        steps = 7 + handling_steps(v) + 2 * len(nonlinear_files(v))
         progress = _Progress(steps, quiet)
         fl = fleet(v)
         missing = missing_equivalents(fl)

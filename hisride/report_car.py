@@ -32,7 +32,7 @@ from . import __version__
 from .car.io import car_to_toml
 from .car.model import check_car, frf
 from .car.stiffness import STIFFNESS_UNITS, dynamic_stiffness_table, stiffness
-from .errors import ModelError
+from .errors import ModelError, ParameterError
 from .modes.car_fleet import car_fleet
 from .plots import (plot_bode_overlay, plot_corner_frf, plot_dynamic_stiffness,
                     plot_mode_shapes, plot_root_map, plot_stiffness_bars, save)
@@ -49,8 +49,13 @@ RIDE_METHODS = ("Ride is by adaptive quadrature of the exact model on the four-w
                 "model with the exact axle delay (hisride.car.h2, modal route).")
 
 
-def ride_summary(agree: dict) -> str:
-    """:data:`RIDE_METHODS` and how far the two methods are apart."""
+def ride_summary(agree: dict | None, why: str | None = None) -> str:
+    """:data:`RIDE_METHODS` and how far the two methods are apart (``agree``,
+    :func:`hisride.report.method_agreement`), or, without an H2 table, why."""
+    if agree is None:
+        return ("Ride is by adaptive quadrature of the exact model on the four-wheel road "
+                "(wheelbase delay and lateral coherence); the H2 route does not apply to "
+                f"this car: {why}")
     if agree["vehicle"] is None:
         return RIDE_METHODS + " They agree exactly."
     return (RIDE_METHODS + f" They agree within {100 * agree['max_rel_diff']:.2f} % "
@@ -108,7 +113,8 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     shown = Path(out)
     target, tmp = _prepare_out(out, planned)
     try:
-        progress = _Progress(10, quiet)
+        from .report_handling import handling_steps
+        progress = _Progress(7 + handling_steps(car), quiet)
         fl = car_fleet(car)
         cars = fl.cars
         subject = next(iter(cars))
@@ -127,8 +133,12 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         order = car_lti_order(car, band)
         sys_ = car_lti(car, order.branches or None, order.segments or None, band_hz=band)
         from .car.h2 import car_rms_h2_table
-        h2 = car_rms_h2_table(cars, road, speeds, band, systems={subject: sys_})
-        agree = method_agreement(rms, h2)
+        try:
+            h2 = car_rms_h2_table(cars, road, speeds, band, systems={subject: sys_})
+            agree, no_h2 = method_agreement(rms, h2), None
+        except (ParameterError, ModelError) as err:
+            # e.g. wheels on more than two paths: quadrature is the report's method
+            h2, agree, no_h2 = None, None, str(err)
         progress("RMS by H2 with the exact axle delay")
         figures = []
         fig, _ = plot_corner_frf(f, {n: frf(c, f) for n, c in cars.items()}, car)
@@ -193,17 +203,18 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             "modes": fl.as_dict(),
             "stiffness": with_missing(tables, fl.errors),
             "stiffness_units": {k: STIFFNESS_UNITS[k] for k in tables["car"]},
-            "ride": ride_summary(agree),
+            "ride": ride_summary(agree, no_h2),
             "wheelbase_filtering_speeds_m_s": marks,
             "speeds_m_s": list(speeds),
             "road": road.as_dict(),
             "rms": {"quadrature": {"band_hz": list(band),
                                    "vehicles": with_missing(rms, fl.errors)},
-                    "h2": {"band_hz": list(band), "route": "modal",
-                           "vehicles": with_missing(h2, fl.errors)}},
+                    **({"h2": {"band_hz": list(band), "route": "modal",
+                               "vehicles": with_missing(h2, fl.errors)}} if h2 else {})},
             "rms_agreement": agree,
             "warnings": [f"no {n.replace('_', ' ')} car, left out of the report: {why}"
-                         for n, why in fl.errors.items()] + agreement_warnings(agree),
+                         for n, why in fl.errors.items()]
+            + (agreement_warnings(agree) if agree else [f"no H2 ride table: {no_h2}"]),
             "figures": [p.name for p, _ in figures],
             "lti": {"n_states": sys_.nstates, "branches": order.branches,
                     "segments": order.segments, "max_rel_err_mag": order.max_mag,
@@ -215,7 +226,8 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
             raise ModelError(f"non-finite result in {bad} (results.json); nothing was written")
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False),
                                           encoding="utf-8")
-        doc = _document(car, fl, all_modes, tables, figures, rms, h2, agree, handling)
+        doc = _document(car, fl, all_modes, tables, figures, rms, h2, agree, no_h2,
+                        handling)
         (tmp / "index.md").write_text(doc.markdown(), encoding="utf-8")
         (tmp / "index.html").write_text(doc.html(f"hisride report: {car.name}"), encoding="utf-8")
         progress("index.md, index.html, results.json")
@@ -228,13 +240,14 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
     return Report(shown, files, results, time.perf_counter() - t0)
 
 
-def _document(car, fl, all_modes, tables, figures, rms, h2, agree, handling) -> _Doc:
+def _document(car, fl, all_modes, tables, figures, rms, h2, agree, no_h2,
+              handling) -> _Doc:
     d = _Doc()
     d.h(1, f"hisride report: {car.name}")
     d.p(f"{len(car.corners)} corners ({', '.join(car.corner_names)}); DOFs "
         f"{', '.join(car.dofs)}; {'hydraulic circuits ' + ', '.join(n.name for n in car.hydraulics.circuits) if car.hydraulics else 'no hydraulics'}"
         f"{'; anti-roll bars ' + ', '.join('-'.join(b.corners) for b in car.anti_roll_bars) if car.anti_roll_bars else ''}.")
-    d.p(ride_summary(agree))
+    d.p(ride_summary(agree, no_h2))
     d.h(2, "Modes (exact roots of det D(s))")
     labels = fl.modes.labels
     d.table(["mode"] + [f"{n} f_n [Hz] / zeta" for n in all_modes],
@@ -259,10 +272,11 @@ def _document(car, fl, all_modes, tables, figures, rms, h2, agree, handling) -> 
     d.table(["car", "V [m/s]"] + keys,
             [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in rms.items()
              for sp, vals in per.items()])
-    d.h(2, "Ride (RMS by band-limited H2 of the LTI model, exact axle delay)")
-    d.table(["car", "V [m/s]"] + keys,
-            [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in h2.items()
-             for sp, vals in per.items()])
+    if h2:
+        d.h(2, "Ride (RMS by band-limited H2 of the LTI model, exact axle delay)")
+        d.table(["car", "V [m/s]"] + keys,
+                [[n, sp] + [f"{vals[k]:.5g}" for k in keys] for n, per in h2.items()
+                 for sp, vals in per.items()])
     handling.write(d)
     d.h(2, "Figures")
     for path, caption in figures:

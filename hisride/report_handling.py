@@ -39,8 +39,15 @@ def handling_files(car) -> tuple:
         return ()
     files = ("roll_frf.png", "roll_step.png")
     if _has_yaw(c):
-        files += ("step_steer.png", "understeer_split.png", "tradeoff.png")
+        files += ("step_steer.png", "understeer_split.png")
+        if c.is_his:           # the trade-off compares the HIS family with its conventional one
+            files += ("tradeoff.png",)
     return files
+
+
+def handling_steps(car) -> int:
+    """The progress steps :func:`handling_section` reports for ``car``."""
+    return {0: 0, 2: 1, 4: 2}.get(len(handling_files(car)), 3)
 
 
 @dataclass
@@ -150,6 +157,7 @@ def handling_section(cars: dict, tmp: Path, road=None, tradeoff_speed: float = 2
                         "as built (marks)"))
         if progress:
             progress("handling: step steer and roll-stiffness split")
+    if _has_yaw(subject) and as_car(subject).is_his:
         from .handling.tradeoff import tradeoff
         trade = tradeoff(subject, speed=tradeoff_speed, road=road)
         results["tradeoff"] = trade.as_dict()

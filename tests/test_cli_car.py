@@ -166,3 +166,24 @@ def test_full_car_lti_in_the_cli(capsys, his_file):
     ex = json.loads(out)
     for label, m in ex["his"].items():
         assert ss["his"][label]["f_hz"] == pytest.approx(m["f_hz"], rel=2e-3), label
+
+
+def test_report_of_a_conventional_full_car_with_a_wider_rear_track(tmp_path):
+    # no hydraulics (no HIS trade-off), and the rear wheels off the front wheels'
+    # paths (no H2 route): the report is still written, and says why
+    from dataclasses import replace
+
+    from hisride.car.io import preset
+    from hisride.publish import MARKER
+    from hisride.report_car import build_car_report, car_report_files
+    car = preset("full_car_conventional")
+    car = replace(car, name="wide_rear",
+                  corners=tuple(replace(c, y=1.08 * c.y) if c.x < 0 else c for c in car.corners))
+    rep = build_car_report(car, tmp_path / "rep", quiet=True)
+    names = {p.name for p in (tmp_path / "rep").iterdir()}
+    assert names == set(car_report_files(car=car)) | {MARKER} and "tradeoff.png" not in names
+    assert "H2 route does not apply" in rep.results["ride"] and "two wheel paths" in \
+        rep.results["ride"]
+    assert set(rep.results["rms"]) == {"quadrature"} and rep.results["rms_agreement"] is None
+    assert any(w.startswith("no H2 ride table") for w in rep.results["warnings"])
+    assert "tradeoff" not in rep.results["handling"]
