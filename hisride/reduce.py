@@ -108,6 +108,9 @@ _SCALE_POINTS = 201
 #: ~20 % outside).
 _SCREEN_STEP = 20
 _SCREEN_SLACK = 1.5
+# A second screen, strict, on every _MEDIUM_STEP-th point: a candidate above the
+# bound there is above it on the whole grid, so its full judge is skipped.
+_MEDIUM_STEP = 4
 
 
 @dataclass(frozen=True)
@@ -343,6 +346,8 @@ class _Reference:
             + MAG_BOUND * self.scale
         sub = np.unique(np.r_[np.arange(0, self.grid.size, _SCREEN_STEP), self.grid.size - 1])
         self.coarse = (self.grid[sub], self.exact[sub])
+        sub = np.unique(np.r_[np.arange(0, self.grid.size, _MEDIUM_STEP), self.grid.size - 1])
+        self.medium = (self.grid[sub], self.exact[sub])
 
     def _responses(self, a, b, c, d, omega):
         g = _frf(a, b[:, self.cols], c[self.rows], d[np.ix_(self.rows, self.cols)], omega)
@@ -350,13 +355,17 @@ class _Reference:
             return g
         return g[:, :, :2] + 1j * omega[:, None, None] * g[:, :, 2:]
 
-    def judge(self, a, b, c, d, coarse: bool = False):
+    def judge(self, a, b, c, d, coarse: bool = False, medium: bool = False):
         """(mag, phase, rolloff) arrays per entry of the candidate; ``coarse``:
-        on every :data:`_SCREEN_STEP`-th point of the band grid (to rank only)."""
-        grid, exact = self.coarse if coarse else (self.grid, self.exact)
+        on every :data:`_SCREEN_STEP`-th point of the band grid (to rank only);
+        ``medium``: every :data:`_MEDIUM_STEP`-th (no roll-off).  A subset of the
+        grid with the whole grid's normaliser: its errors never exceed the full
+        judge's, so a candidate it fails, the full judge fails."""
+        grid, exact = self.coarse if coarse else self.medium if medium else \
+            (self.grid, self.exact)
         g = self._responses(a, b, c, d, grid)
         mag, phase = entry_errors(g, exact, self.scale)   # the whole grid's normaliser
-        if coarse:
+        if coarse or medium:
             return mag, phase, np.zeros_like(mag)
         above = np.max(np.abs(self._responses(a, b, c, d, self.above)), axis=0)
         cap = np.where(self.above_cap > 0, self.above_cap, 1.0)
@@ -471,6 +480,14 @@ def reduction(sys: control.StateSpace, v: Vehicle | None = None, band_hz=(0.0, 2
         others[ref.rows] = False
         weightings.append(np.where(others, 0.1 * y_scale, y_scale))
     best = None
+    skipped = []          # candidates the strict screen failed: judged only if none passes
+
+    def consider(best, score, r, cand, errs, hsv):
+        if best is None or (score <= 1.0 and (best[0] > 1.0 or r < best[1])) \
+                or (best[0] > 1.0 and score < best[0]):
+            return (score, r, cand, errs, hsv)
+        return best
+
     for weights in weightings:
         ab, bb, cb, hsv = _balance(a1, b1, c1, u_scale, weights)
         top = ab.shape[0] if best is None or best[0] > 1.0 else best[1] - 1
@@ -482,13 +499,18 @@ def reduction(sys: control.StateSpace, v: Vehicle | None = None, band_hz=(0.0, 2
             if _excess(*ref.judge(*cand, coarse=True), mag, phase_deg) > _SCREEN_SLACK \
                     and r < ab.shape[0]:
                 continue
+            if _excess(*ref.judge(*cand, medium=True), mag, phase_deg) > 1.0:
+                skipped.append((r, cand, hsv))
+                continue
             errs = ref.judge(*cand)
             score = _excess(*errs, mag, phase_deg)
-            if best is None or (score <= 1.0 and (best[0] > 1.0 or r < best[1])) \
-                    or (best[0] > 1.0 and score < best[0]):
-                best = (score, r, cand, errs, hsv)
+            best = consider(best, score, r, cand, errs, hsv)
             if score <= 1.0:
                 break
+    if best is None or best[0] > 1.0:
+        for r, cand, hsv_r in skipped:        # none passed: the best of all, as judged fully
+            errs = ref.judge(*cand)
+            best = consider(best, _excess(*errs, mag, phase_deg), r, cand, errs, hsv_r)
     if best is None:
         raise ModelError(f"no stable reduced model of {sys.name!r} was found")
     score, r, cand, errs, hsv = best
