@@ -166,3 +166,17 @@ def test_one_wheel_path_is_refused_with_the_corners_named():
     with pytest.raises(ParameterError, match=r"car\.corners.*two wheel paths"):
         car_rms_h2(car, ROAD, 20.0)
     car_rms_quadrature(car, ROAD, 20.0)       # the quadrature route takes it
+
+
+@pytest.mark.parametrize("coherence", ["none", "full"])
+def test_every_coherence_of_the_tracks(coherence):
+    # independent tracks: the car cannot follow the warp of its four wheel paths,
+    # so tyre-force and deflection PSDs grow like f^-1/2 towards 0 Hz (integrable:
+    # the quadrature integrates its first panel in f = f_s t^2)
+    road = replace(ROAD, coherence=coherence)
+    car = hisride.preset("full_car_roll_his")
+    q = car_rms_quadrature(car, road, 15.0)
+    h = car_rms_h2(car, road, 15.0, route="modal")
+    for key in q:
+        if q[key] > 1e-9 * max(q.values()):         # roll of identical tracks is zero
+            assert h[key] == pytest.approx(q[key], rel=0.02), key  # measured 0.46 % ("none")

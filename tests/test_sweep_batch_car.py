@@ -196,3 +196,14 @@ def test_plausible_full_cars_match_the_reference(seed):
     keys = ["bounce_acc_wk", "roll_acc_we", "pitch_acc_we", f"tyre_force_{car.corners[0].name}"]
     _agree(evaluate_car(car, paths, vals, (15.0,), keys),
            evaluate_reference(car, paths, vals, (15.0,), keys, (0.0, 20.0), ROAD))
+
+
+def test_independent_tracks_on_the_base_grid():
+    car = hisride.preset("full_car_roll_his")
+    road = replace(ROAD, coherence="none")
+    vals = np.array([[1.2e4], [2.5e4]])
+    keys = ["bounce_acc_wk", "tyre_force_fl", "deflection_rl"]
+    batch = evaluate_car(car, ["corners[*].spring_stiffness"], vals, SPEEDS, keys, road=road)
+    assert np.all(batch.panels == 11)                  # the f = t^2 panel: no refinement
+    _agree(batch, evaluate_reference(car, ["corners[*].spring_stiffness"], vals, SPEEDS, keys,
+                                     (0.0, 20.0), road))

@@ -164,7 +164,16 @@ def car_rms_quadrature(car: Car, road, speed: float, band_hz=(0.0, 20.0), rtol: 
     dg = np.diff(grid)
     atol = [1e-12 * float(np.sum(0.5 * (terms[k][1:] + terms[k][:-1]) * dg)) for k in keys]
     with np.errstate(all="ignore"):
-        ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps, atol=atol)
+        if lo > 0:
+            ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps, atol=atol)
+        else:
+            # f = f_s t^2 on [0, f_s]: a PSD that grows like f^-1/2 towards 0 Hz (the
+            # warp of a car on independent tracks, coherence "none") is then smooth
+            f_s = min(p for p in bps + [hi] if p > 0)
+            ms, _ = adaptive_quad(lambda t: integrand(f_s * t * t) * (2 * f_s * t)[:, None],
+                                  0.0, 1.0, rtol=rtol, atol=atol)
+            ms = ms + adaptive_quad(integrand, f_s, hi, rtol=rtol, breakpoints=bps,
+                                    atol=atol)[0]
     out = {k: float(math.sqrt(max(m, 0.0))) if math.isfinite(m) else math.nan
            for k, m in zip(keys, ms)}
     bad = [k for k, val in out.items() if not math.isfinite(val)]

@@ -27,7 +27,7 @@ Method
 * **Road and quadrature.**  One-sided response PSDs sum_ij H_i S_ij H_j^*
   with the corners' spectral matrix S (speed-dependent, design-independent:
   the geometry is fixed), ISO 2631-1 weightings |W|^2, Gauss-Kronrod 7/15
-  panels (a linear one on [0, 1] Hz, then panels of 0.3 in ln f); a row's
+  panels (one on [0, 1] Hz in f = t^2, then panels of 0.3 in ln f); a row's
   error estimate is its nested |K15 - G7| on each mean square, relative
   (an absolute floor of 1e-12 of sum_ij |H_i| |S_ij| |H_j|, the size of the
   terms, for outputs a symmetry cancels, as the reference's quadrature).  Rows above ``rtol`` are integrated again
@@ -81,31 +81,41 @@ _CHUNK_NODES = 40_000           # (frequency, design) points per dense pass
 # --------------------------------------------------------------------- the grid
 
 def _panels(band, du):
-    """Panels [(a, b, log)] over the band: linear to 1 Hz (one at the base width,
-    split alike when ``du`` is refined), then ``du`` in ln f."""
+    """Panels [(a, b, kind)] over the band: linear to 1 Hz (one at the base
+    width, split alike when ``du`` is refined; the first from 0 Hz in
+    f = b t^2, kind "sqrt"), then ``du`` in ln f (kind "log")."""
     lo, hi = band
     out, start = [], lo
     if lo <= 0:
         f1 = min(_F_LOG, hi)
         n_lin = max(1, int(round(_DU / du)))
         edges = np.linspace(0.0, f1, n_lin + 1)
-        out += [(float(a), float(b), False) for a, b in zip(edges[:-1], edges[1:])]
+        out += [(float(a), float(b), "sqrt" if a == 0 else "lin")
+                for a, b in zip(edges[:-1], edges[1:])]
         start = f1
     if hi > start:
         n = max(1, int(math.ceil(math.log(hi / start) / du - 1e-9)))
         edges = np.linspace(math.log(start), math.log(hi), n + 1)
-        out += [(float(a), float(b), True) for a, b in zip(edges[:-1], edges[1:])]
+        out += [(float(a), float(b), "log") for a, b in zip(edges[:-1], edges[1:])]
     return out
 
 
 def _grid(band, du):
-    """Nodes f [Hz] (n_p * 15,) and the K15 and G7 weights [Hz] on them."""
+    """Nodes f [Hz] (n_p * 15,) and the K15 and G7 weights [Hz] on them.
+
+    A panel from 0 Hz is integrated in t with f = b t^2 (df = 2 b t dt): a PSD
+    growing like f^-1/2 towards 0 (a car's warp on independent tracks) is
+    smooth in t."""
     f, w15, w7 = [], [], []
-    for a, b, log in _panels(band, du):
-        half, mid = 0.5 * (b - a), 0.5 * (b + a)
-        x = mid + half * _NODES
-        jac = np.exp(x) if log else np.ones_like(x)
-        f.append(np.exp(x) if log else x)
+    for a, b, kind in _panels(band, du):
+        if kind == "sqrt":
+            t = 0.5 * (1 + _NODES)
+            x, half, jac = b * t * t, 0.5, 2 * b * t
+        else:
+            half, mid = 0.5 * (b - a), 0.5 * (b + a)
+            u = mid + half * _NODES
+            x, jac = (np.exp(u), np.exp(u)) if kind == "log" else (u, np.ones_like(u))
+        f.append(x)
         w15.append(half * _W15 * jac)
         w7.append(half * _W7 * jac)
     return np.concatenate(f), np.concatenate(w15), np.concatenate(w7)
