@@ -180,3 +180,18 @@ def test_every_coherence_of_the_tracks(coherence):
     for key in q:
         if q[key] > 1e-9 * max(q.values()):         # roll of identical tracks is zero
             assert h[key] == pytest.approx(q[key], rel=0.02), key  # measured 0.46 % ("none")
+
+
+def test_three_axles_each_with_its_delay():
+    # six wheels on two paths: three groups of delays, every pair of them integrated
+    from hisride.car.params import BodyPoint
+    corners = tuple(CarCorner(f"{a}{s}", x, y, 60.0, 4e5, 200.0, 6e4, 4000.0)
+                    for a, x in (("f", 2.2), ("m", -1.0), ("r", -2.4))
+                    for s, y in (("l", 0.95), ("r", -0.95)))
+    car = Car("truck", CarBody(6000.0, 3000.0, 20000.0), corners,
+              body_points=(BodyPoint("cab", 2.6, 0.5),))
+    for speed in (8.0, 25.0):
+        q = car_rms_quadrature(car, ROAD, speed)
+        h = car_rms_h2(car, ROAD, speed)
+        for key in q:
+            assert h[key] == pytest.approx(q[key], rel=0.005), (speed, key)  # measured 1.2e-4
