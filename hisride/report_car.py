@@ -62,6 +62,19 @@ def ride_summary(agree: dict | None, why: str | None = None) -> str:
             f"(worst: {agree['signal']} of {agree['vehicle']} at {agree['speed']} m/s).")
 
 
+def h2_table(cars: dict, road, speeds, band, quadrature: dict, systems=None):
+    """The report's H2 ride table and its agreement with ``quadrature``:
+    (table, :func:`hisride.report.method_agreement`, None), or (None, None, why)
+    where the H2 route does not apply (e.g. wheels on more than two paths:
+    quadrature is then the report's one method)."""
+    from .car.h2 import car_rms_h2_table
+    try:
+        h2 = car_rms_h2_table(cars, road, speeds, band, systems=systems)
+    except (ParameterError, ModelError) as err:
+        return None, None, str(err)
+    return h2, method_agreement(quadrature, h2), None
+
+
 def car_report_files(speeds=(10.0, 30.0), car=None) -> tuple:
     """The names of the files :func:`build_car_report` writes (besides the
     marker); with ``car``, its handling figures too
@@ -132,13 +145,7 @@ def build_car_report(car, out="hisride-report", band_hz=(0.0, 20.0), quiet: bool
         from .car.lti import car_lti, car_lti_order
         order = car_lti_order(car, band)
         sys_ = car_lti(car, order.branches or None, order.segments or None, band_hz=band)
-        from .car.h2 import car_rms_h2_table
-        try:
-            h2 = car_rms_h2_table(cars, road, speeds, band, systems={subject: sys_})
-            agree, no_h2 = method_agreement(rms, h2), None
-        except (ParameterError, ModelError) as err:
-            # e.g. wheels on more than two paths: quadrature is the report's method
-            h2, agree, no_h2 = None, None, str(err)
+        h2, agree, no_h2 = h2_table(cars, road, speeds, band, rms, {subject: sys_})
         progress("RMS by H2 with the exact axle delay")
         figures = []
         fig, _ = plot_corner_frf(f, {n: frf(c, f) for n, c in cars.items()}, car)

@@ -168,22 +168,34 @@ def test_full_car_lti_in_the_cli(capsys, his_file):
         assert ss["his"][label]["f_hz"] == pytest.approx(m["f_hz"], rel=2e-3), label
 
 
-def test_report_of_a_conventional_full_car_with_a_wider_rear_track(tmp_path):
-    # no hydraulics (no HIS trade-off), and the rear wheels off the front wheels'
-    # paths (no H2 route): the report is still written, and says why
+def test_a_full_car_whose_wheels_are_off_two_paths_has_no_h2_table():
+    # the rear wheels off the front wheels' paths: no H2 route; the report keeps
+    # the quadrature table and says why
     from dataclasses import replace
 
+    from hisride import Road
     from hisride.car.io import preset
-    from hisride.publish import MARKER
-    from hisride.report_car import build_car_report, car_report_files
+    from hisride.report_car import h2_table, ride_summary
     car = preset("full_car_conventional")
-    car = replace(car, name="wide_rear",
-                  corners=tuple(replace(c, y=1.08 * c.y) if c.x < 0 else c for c in car.corners))
-    rep = build_car_report(car, tmp_path / "rep", quiet=True)
-    names = {p.name for p in (tmp_path / "rep").iterdir()}
-    assert names == set(car_report_files(car=car)) | {MARKER} and "tradeoff.png" not in names
-    assert "H2 route does not apply" in rep.results["ride"] and "two wheel paths" in \
-        rep.results["ride"]
-    assert set(rep.results["rms"]) == {"quadrature"} and rep.results["rms_agreement"] is None
-    assert any(w.startswith("no H2 ride table") for w in rep.results["warnings"])
-    assert "tradeoff" not in rep.results["handling"]
+    wide = replace(car, corners=tuple(replace(c, y=1.08 * c.y) if c.x < 0 else c
+                                      for c in car.corners))
+    table, agree, why = h2_table({"car": wide}, Road(), (10.0,), (0.0, 20.0), {})
+    assert table is None and agree is None and "two wheel paths" in why
+    assert "H2 route does not apply" in ride_summary(agree, why)
+    q = {"car": {"10": {"bounce_acc_wk": 0.3}}}
+    table, agree, why = h2_table({"car": car}, Road(), (10.0,), (0.0, 20.0), q)
+    assert why is None and agree["vehicle"] == "car" and "bounce_acc_wk" in table["car"]["10"]
+
+
+def test_a_conventional_car_has_no_his_tradeoff_in_its_handling_section(tmp_path):
+    # the trade-off compares the HIS family with its conventional one: a car
+    # without hydraulics gets the rest of the section (it used to stop there)
+    from hisride.car.io import preset
+    from hisride.report_handling import handling_files, handling_section, handling_steps
+    car = preset("full_car_conventional")
+    steps = []
+    section = handling_section({"car": car}, tmp_path, progress=steps.append)
+    assert "tradeoff" not in section.results and "step_steer" in section.results
+    assert sorted(p.name for p, _ in section.figures) == sorted(handling_files(car))
+    assert "tradeoff.png" not in handling_files(car) and len(steps) == handling_steps(car) == 2
+    assert "tradeoff.png" in handling_files(preset("full_car_roll_his"))
