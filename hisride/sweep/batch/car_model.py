@@ -34,8 +34,9 @@ _BOUNDS = dict(FIELD_BOUNDS, stiffness=(0.0, 1e14))
 
 def batchable(base: Car, concrete) -> bool:
     """Whether every concrete path is one :func:`evaluate_car` batches."""
-    return all(_AFFINE.match(cp) or _EDGE_ELEMENT.match(cp) or _TAP_ELEMENT.match(cp) or _CYL.match(cp)
-               or _TAP_ACC.match(cp) or _field(cp) in _NO_RIDE_EFFECT for cp in concrete)
+    patterns = (_AFFINE, _EDGE_ELEMENT, _TAP_ELEMENT, _TAP_ACC, _CYL)
+    return all(any(p.match(cp) for p in patterns) or _field(cp) in _NO_RIDE_EFFECT
+               for cp in concrete)
 
 
 class _Model:
@@ -48,16 +49,16 @@ class _Model:
         mats = (mech.mass_matrix, mech.damping_matrix, mech.stiffness_matrix,
                 mech.road_stiffness, mech.road_damping)
         self.mats0 = [np.asarray(m(base), dtype=float) for m in mats]
-        self.leaves, self.deriv, self.coef = [], [], []
+        self.deriv, self.coef = [], []
+        base_values = _leaves(data)
         for cp in sorted(varied):
             if not _AFFINE.match(cp):
                 continue
-            x0 = float(_leaves(data)[cp])
+            x0 = float(base_values[cp])
             step = max(abs(x0), 1.0)
             if x0 + step > _BOUNDS[_field(cp)][1]:
                 step = -0.5 * abs(x0)        # at the top of its range: a step down
             moved = build(apply(data, [cp], [x0 + step]))
-            self.leaves.append(cp)
             # each matrix is affine in the leaf: one difference is the derivative
             self.deriv.append([(np.asarray(m(moved), dtype=float) - m0) / step
                                for m, m0 in zip(mats, self.mats0)])
@@ -86,7 +87,6 @@ class _Model:
             if m:
                 self.cyl.setdefault(m.group(1), {})[m.group(2)] = \
                     np.broadcast_to(params[cp], (n,))
-        self.params = params
 
     def cylinder_errors(self, err: np.ndarray) -> None:
         """A rod as wide as its bore (the Cylinder's own check) into ``err``."""
