@@ -12,27 +12,30 @@ Method
   are affine in the masses and inertias, tyre, spring, damper and anti-roll
   bar coefficients (each enters one term of the energy).  For each varied
   leaf the derivative matrices are one difference of the base car's matrices
-  (``_Affine``), and a design's matrices are the base's plus the weighted
-  sum of them: a small matrix product over the design axis.
-* **Hydraulics.**  Valve resistances and pipe lengths and diameters (of
-  edges and taps) and accumulators (gas volume, pressure, polytropic index,
-  precharge) change the circuits' multi-port volume stiffness s Z(s); the
-  network solver of :mod:`hisride.hydraulics.graph` (nodal analysis,
-  junctions eliminated) runs on the flattened (design, frequency) axis with
-  those values as arrays.  A pipe whose diameter is fixed keeps its
-  frequency-only friction factor; pipes nothing varies are shared.  Without a varied hydraulic leaf the
-  base car's K_his(s) serves every design.
+  (:class:`~hisride.sweep.batch.car_model._Model`), and a design's matrices
+  are the base's plus the weighted sum of them.
+* **Hydraulics.**  Valve resistances, pipe lengths and diameters (of edges
+  and taps) and accumulators (gas volume, pressure, polytropic index,
+  precharge) change the circuits' multi-port volume stiffness s Z(s): the
+  network solver of :mod:`hisride.hydraulics.graph` runs on the flattened
+  (design, frequency) axis with those values as arrays
+  (:func:`~hisride.hydraulics.graph.batch_volume_stiffness`).  A pipe whose
+  diameter is fixed keeps its frequency-only friction factor.  The
+  cylinders' areas scale each port's part (W = diag(a) L), their chambers
+  are shunts at the ports.  Without a varied hydraulic leaf the base car's
+  K_his(s) serves every design.
 * **Solve.**  D(s) with frequency last, the unpivoted LDL^T of
   :func:`hisride.car.model._ldl_solve_t` (pivoted where a pivot cancels).
 * **Road and quadrature.**  One-sided response PSDs sum_ij H_i S_ij H_j^*
   with the corners' spectral matrix S (speed-dependent, design-independent:
   the geometry is fixed), ISO 2631-1 weightings |W|^2, Gauss-Kronrod 7/15
-  panels (one on [0, 1] Hz in f = t^2, then panels of 0.3 in ln f); a row's
-  error estimate is its nested |K15 - G7| on each mean square, relative
-  (an absolute floor of 1e-12 of sum_ij |H_i| |S_ij| |H_j|, the size of the
-  terms, for outputs a symmetry cancels, as the reference's quadrature).  Rows above ``rtol`` are integrated again
-  on panels half as wide, twice; rows still above it go to the reference
-  (per-design adaptive quadrature).  So no row is silently wrong.
+  panels (one on [0, 1] Hz in f = t^2, then panels of 0.3 in ln f).  A row's
+  error estimate is its nested |K15 - G7| on each mean square, relative,
+  with an absolute floor of 1e-12 of sum_ij |H_i| |S_ij| |H_j| (the size of
+  the terms) for outputs a symmetry cancels, as the reference's quadrature.
+  Rows above ``rtol`` are integrated again on panels half as wide, up to four
+  times; rows still above it go to the reference (per-design adaptive
+  quadrature).  So no row is silently wrong.
 * **Static stiffness** (the ``roll_stiffness`` and ``bounce_stiffness``
   columns): 1 / [D(0)^-1]_jj of the body coordinate, K_his(0) from each
   circuit's total capacitance, as :func:`hisride.stiffness`.
