@@ -195,3 +195,31 @@ def test_three_axles_each_with_its_delay():
         h = car_rms_h2(car, ROAD, speed)
         for key in q:
             assert h[key] == pytest.approx(q[key], rel=0.005), (speed, key)  # measured 1.2e-4
+
+
+@settings(max_examples=4, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_modal_route_equals_the_band_gramian_on_plausible_half_cars(seed):
+    # one rational system (the car's LTI and weightings behind the road filters)
+    # two ways: the modal sums and Gawronski's band Gramian, on any plausible car
+    import control
+
+    from hisride.car.h2 import _renamed, ride_plant
+    from hisride.car.ride import car_rms_keys
+    from hisride.road import fit_band_for, road_block
+    from plausible import plausible_car
+    car = from_vehicle(plausible_car(np.random.default_rng(seed)))
+    speed = float(np.random.default_rng(seed + 3).uniform(5.0, 40.0))
+    sys = car_lti(car)
+    track = car.corners[0].y - car.corners[1].y
+    road = _renamed(road_block(ROAD, track, speed, **fit_band_for(speed, (0.0, 20.0))),
+                    ["w_in", "w_anti"], ["xi_left", "xi_right", "xidot_left", "xidot_right"],
+                    "road")
+    keys = list(car_rms_keys(car))
+    whole = control.interconnect([road, ride_plant(car, sys)], inplist=["w_in", "w_anti"],
+                                 outlist=keys, outputs=keys, check_unused=False)
+    ref = hisride.rms_h2(whole, (0.0, 20.0))
+    got = car_rms_h2(car, ROAD, speed, sys=sys, route="modal")
+    for key, value in ref.items():
+        assert got[key] == pytest.approx(value, rel=1e-7), key
