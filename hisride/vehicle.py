@@ -20,7 +20,7 @@ from .mechanics import (DOFS, damping_matrix, mass_matrix, road_damping, road_st
                         stiffness_matrix, strut_rows)
 from .car import model as car_model
 from .car.params import Car
-from .hydraulics import graph
+from .hydraulics import coupling
 from .hydraulics.network import his_stiffness as _chain_his_stiffness
 from .params import Vehicle
 
@@ -90,7 +90,7 @@ def his_matrix(v, s) -> np.ndarray:
     """K_his(s) of a Vehicle or a Car, shape (n, n_dofs, n_dofs) (zeros without HIS)."""
     s = np.atleast_1d(np.asarray(s, dtype=complex))
     if isinstance(v, Car):
-        return graph.his_stiffness(v, s)
+        return coupling.his_stiffness(v, s)
     if v.hydraulics is None:
         return np.zeros((s.size, 4, 4), dtype=complex)
     return _chain_his_stiffness(v.hydraulics, v.body.half_spacing, s)

@@ -17,7 +17,7 @@ from hisride.car.params import (Car, CarBody, CarCorner, CarHydraulics, Edge, Ne
                                 from_vehicle)
 from hisride.errors import ParameterError
 from hisride.hydraulics import elements as el
-from hisride.hydraulics import graph
+from hisride.hydraulics import coupling, graph
 from hisride.hydraulics import network
 from hisride.params import (Accumulator, Branch, Circuit, Cylinder, Hydraulics, Pipe, Valve)
 
@@ -74,11 +74,11 @@ def test_typical_circuits_equal_the_chain_model():
 def test_typical_his_stiffness_equals_the_half_car():
     """K_his = sum W^T sZ W in the half-car coordinates (z_left, z_right, z, theta)."""
     car = from_vehicle(TYPICAL)
-    k_graph = graph.his_stiffness(car, S)
+    k_graph = coupling.his_stiffness(car, S)
     k_chain = network.his_stiffness(TYPICAL.hydraulics, TYPICAL.body.half_spacing, S)
     assert _rel(k_graph, k_chain).max() < 1e-12
     for c_net, c_old in zip(car.hydraulics.circuits, TYPICAL.hydraulics.circuits):
-        np.testing.assert_allclose(graph.displacement_matrix(car, c_net),
+        np.testing.assert_allclose(coupling.displacement_matrix(car, c_net),
                                    network.displacement_matrix(c_old, TYPICAL.hydraulics,
                                                                TYPICAL.body.half_spacing),
                                    rtol=1e-15, atol=0)
@@ -268,14 +268,14 @@ def test_dissipative_edge_admittance_from_the_chain():
 def test_star_car_his_stiffness():
     """K_his = sum_c W_c^T sZ_c W_c in (z_fl, z_fr, z_rl, z_rr, z, theta, phi)."""
     s = 2j * np.pi * np.array([0.0, 1.0, 10.0, 100.0])
-    k = graph.his_stiffness(CAR, s)
+    k = coupling.his_stiffness(CAR, s)
     assert k.shape == (4, 7, 7)
-    direct = sum(np.einsum("ia,nij,jb->nab", graph.displacement_matrix(CAR, c),
-                           graph.network_volume_stiffness(c, HYD, s), graph.displacement_matrix(CAR, c))
+    direct = sum(np.einsum("ia,nij,jb->nab", coupling.displacement_matrix(CAR, c),
+                           graph.network_volume_stiffness(c, HYD, s), coupling.displacement_matrix(CAR, c))
                  for c in HYD.circuits)
     assert _rel(k, direct).max() < 1e-13
-    w = graph.displacement_matrix(CAR, STAR_A)
-    np.testing.assert_allclose(graph.port_areas(STAR_A, HYD),
+    w = coupling.displacement_matrix(CAR, STAR_A)
+    np.testing.assert_allclose(coupling.port_areas(STAR_A, HYD),
                                [CYL.area_lower, CYL.area_lower, -CYL.area_upper, -CYL.area_upper])
     # fl.lower: e_fl = z + y theta - x phi - z_fl, times +A_p
     np.testing.assert_allclose(w[0], CYL.area_lower * np.array([-1, 0, 0, 0, 1, 0.74, -1.13]))
@@ -284,7 +284,7 @@ def test_star_car_his_stiffness():
     dv = 2 * (CYL.area_lower - CYL.area_upper)
     assert k[0, 4, 4].real == pytest.approx(2 * dv ** 2 / graph.network_capacitance(STAR_A, HYD),
                                             rel=1e-12)
-    np.testing.assert_array_equal(graph.his_stiffness(CAR.without_hydraulics(), s),
+    np.testing.assert_array_equal(coupling.his_stiffness(CAR.without_hydraulics(), s),
                                   np.zeros((4, 7, 7)))
 
 
@@ -305,9 +305,9 @@ def test_bad_input_raises_parameter_error():
     with pytest.raises(ParameterError, match="cylinder"):
         graph.network_volume_stiffness(no_cyl, HYD, 1j)
     with pytest.raises(ParameterError, match="corner"):
-        graph.displacement_matrix(from_vehicle(TYPICAL), STAR_A)
+        coupling.displacement_matrix(from_vehicle(TYPICAL), STAR_A)
     with pytest.raises(ParameterError, match="hydraulics"):
-        graph.displacement_matrix(CAR.without_hydraulics(), STAR_A)
+        coupling.displacement_matrix(CAR.without_hydraulics(), STAR_A)
     short = Edge("fl.lower", "hub", (Pipe(1.0, D_PIPE, "lossless"),))
     with pytest.raises(ParameterError, match="short circuit"):
         graph.edge_admittance(short, FLUID, 0.0)

@@ -18,7 +18,7 @@ from hisride.car import model
 from hisride.car.io import preset
 from hisride.accuracy import entry_errors
 from hisride.errors import ParameterError
-from hisride.hydraulics import graph, rational
+from hisride.hydraulics import coupling, graph, rational
 from hisride.hydraulics import rational_graph as rg
 
 F_BAND = np.linspace(0.0, 20.0, 2001)          # Hz, the issue's 0-20 Hz band
@@ -43,7 +43,7 @@ def _frf(sys, s, modal=False):
 
 def _strut_matrix(car, net):
     """A: signed port areas placed at the ports' corners, shape (P, n_corners)."""
-    areas = graph.port_areas(net, car.hydraulics)
+    areas = coupling.port_areas(net, car.hydraulics)
     index = {c: i for i, c in enumerate(car.corner_names)}
     out = np.zeros((len(net.ports), len(index)))
     for k, port in enumerate(net.ports):
@@ -176,7 +176,7 @@ def test_full_car_response_against_exact(full_car):
     s = 2j * np.pi * f
     nc, rows = len(full_car.corners), mech.strut_rows(full_car)
     exact = model.frf(full_car, f)
-    base = model.dynamic_stiffness(full_car, s) - graph.his_stiffness(full_car, s)
+    base = model.dynamic_stiffness(full_car, s) - coupling.his_stiffness(full_car, s)
     mags = {}
     for order in [(3, 1), (4, 1), (6, 2)]:
         ks = _block_ks(rg.graph_block(full_car, *order), s, nc, True)

@@ -64,7 +64,7 @@ class CarAccuracy:
 def rational_frf(car: Car, freqs_hz, branches: int, segments: int) -> np.ndarray:
     """Displacement FRFs of the rational model (the frequency response of
     :func:`car_lti` without building it), shape (n, n_dofs, n_corners)."""
-    from ..hydraulics.graph import displacement_matrix
+    from ..hydraulics.coupling import displacement_matrix
     from ..hydraulics.rational_graph import graph_volume_stiffness
     s = 2j * np.pi * np.asarray(freqs_hz, dtype=float)
     d = (s[:, None, None] ** 2 * mech.mass_matrix(car) + s[:, None, None] * mech.damping_matrix(car)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ModelError, ParameterError
-from ..hydraulics import graph
+from ..hydraulics import coupling
 from . import mechanics as mech
 from .params import Car
 
@@ -56,7 +56,7 @@ def _stiffness_t(car: Car, s: np.ndarray) -> np.ndarray:
     mats = [mech.mass_matrix(car).reshape(-1, 1), mech.damping_matrix(car).reshape(-1, 1),
             mech.stiffness_matrix(car).reshape(-1, 1)]
     if car.hydraulics is not None:
-        kv_t, kron = graph.his_factors_t(car, s)
+        kv_t, kron = coupling.his_factors_t(car, s)
         basis, mats = basis + list(kv_t), mats + [kron.T]
     # [M; C; K; W (x) W]^T (nd^2, k) @ [s^2, s, 1, sZ entries] (k, n): one BLAS call
     return (np.hstack(mats).astype(complex) @ np.vstack(basis)).reshape(nd, nd, -1)

@@ -40,7 +40,7 @@ from ..car.params import Car, CarHydraulics
 from ..car.params import Network as GraphNetwork
 from ..errors import ParameterError
 from ..params import safe_name
-from . import graph
+from . import coupling, graph
 from .rational import (DEFAULT_BRANCHES, DEFAULT_SEGMENTS, FLOW_UNIT, PRESSURE_UNIT, Network,
                        _check_int, _eliminate_invariant, _network_matrices)
 
@@ -135,7 +135,7 @@ def _circuit_parts(net: GraphNetwork, car: Car, branches: int, segments: int):
     """
     hyd = car.hydraulics
     lumped = graph_lumped(net, hyd, branches, segments)
-    areas = graph.port_areas(net, hyd)
+    areas = coupling.port_areas(net, hyd)
     a, b, c, nd, nb = _graph_matrices(lumped, areas)
     caps = np.array(lumped.caps)
     a_r, b_e, b_edot, c_r, d_e, keep = _eliminate_invariant(a, b, c, caps[caps > 0], nd)

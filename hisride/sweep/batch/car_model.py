@@ -200,13 +200,13 @@ class _Model:
 
     def his(self, s: np.ndarray, rows: np.ndarray) -> np.ndarray | None:
         """K_his(s) of the designs, (nd, nd, len(rows), len(s)), or None without HIS."""
-        from ...hydraulics import graph
+        from ...hydraulics import coupling, graph
         hyd = self.base.hydraulics
         if hyd is None:
             return None
         nd = self.nd
         if not self.hyd and not self.cyl:            # one K_his(s) for every design
-            kv_t, kron = graph.his_factors_t(self.base, s)
+            kv_t, kron = coupling.his_factors_t(self.base, s)
             k = (kron.T @ kv_t).reshape(nd, nd, 1, s.size)
             return np.broadcast_to(k, (nd, nd, rows.size, s.size))
         cache: dict = {}
@@ -215,7 +215,7 @@ class _Model:
             over = self._overrides(c, net, rows)
             ports = self._ports(net, rows)
             if ports is None:
-                wm = graph.displacement_matrix(self.base, net)
+                wm = coupling.displacement_matrix(self.base, net)
                 areas = None
             else:             # W = diag(a) L per design: the areas go with s Z
                 wm, (areas, over[("chambers",)]) = self._unit_rows(net), \
@@ -237,7 +237,7 @@ class _Model:
 
     def his_static(self, rows: np.ndarray) -> np.ndarray:
         """K_his(0) = sum_c (W^T 1)(1^T W) / C_total (len(rows), nd, nd)."""
-        from ...hydraulics import graph
+        from ...hydraulics import coupling, graph
         hyd = self.base.hydraulics
         out = np.zeros((rows.size, self.nd, self.nd))
         if hyd is None:
@@ -262,7 +262,7 @@ class _Model:
                         total += (np.pi / 4 * diam ** 2 * length - p.volume) / beta
             ports = self._ports(net, rows)
             if ports is None:
-                col = np.broadcast_to(graph.displacement_matrix(self.base, net).sum(axis=0),
+                col = np.broadcast_to(coupling.displacement_matrix(self.base, net).sum(axis=0),
                                       (rows.size, self.nd))
             else:
                 areas, caps = ports
