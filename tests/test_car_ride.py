@@ -200,3 +200,32 @@ def test_decoupled_axles_are_two_half_cars_with_the_delay():
     # with a pitch inertia off m_s a b the axles couple and the equality fails
     coupled = car_rms_quadrature(replace(car, body=CarBody(ms, ix, 0.7 * ms * a * b)), road, 8.0)
     assert abs(coupled["tyre_force_fl"] / one["tyre_force_left"] - 1) > 1e-3
+
+
+def test_time_domain_rms_within_the_records_statistical_error():
+    # the LTI model (with its weightings) driven by one seeded realisation of the
+    # four-wheel road, in steady state (the synthesis is periodic: the second of
+    # two periods), against quadrature of the exact model.  Each bin's power is
+    # its mean times an exponential variable, so the record's mean square has
+    # the standard error sqrt(sum_k p_k^2), p_k = PSD(f_k) df; allowed: four of
+    # them plus 2 % (the LTI model's 1 % bound on an RMS).
+    import control
+
+    from hisride.car.h2 import ride_plant
+    from hisride.car.lti import car_lti
+    from hisride.car.ride import corner_profiles
+    car = hisride.preset("full_car_roll_his")
+    speed, fs, period = 20.0, 200.0, 300.0
+    t, xi, xidot = corner_profiles(ROAD, car, speed, period, fs, np.random.default_rng(5),
+                                   f_max=20.0)
+    plant = ride_plant(car, car_lti(car))
+    u = np.hstack([np.vstack([xi, xidot])] * 2)
+    y = control.forced_response(plant, T=np.arange(u.shape[1]) / fs, U=u).outputs[:, t.size:]
+    names = list(plant.output_labels)
+    quad = car_rms_quadrature(car, ROAD, speed, (0.0, 20.0))
+    fk = np.arange(1, int(20.0 * period) + 1) / period
+    psd = car_response_psd(car, ROAD, speed, fk)
+    for key, rms in quad.items():
+        ms = np.mean(y[names.index(key)] ** 2)
+        se = np.sqrt(np.sum((psd[key] / period) ** 2))
+        assert abs(ms - rms ** 2) <= 4 * se + 0.02 * rms ** 2, key   # measured |z| <= 1.2
