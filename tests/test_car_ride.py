@@ -228,4 +228,4 @@ def test_time_domain_rms_within_the_records_statistical_error():
     for key, rms in quad.items():
         ms = np.mean(y[names.index(key)] ** 2)
         se = np.sqrt(np.sum((psd[key] / period) ** 2))
-        assert abs(ms - rms ** 2) <= 4 * se + 0.02 * rms ** 2, key   # measured |z| <= 1.2
+        assert abs(ms - rms ** 2) <= 4 * se + 0.02 * rms ** 2, key   # measured |z| <= 1.6
