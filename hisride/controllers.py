@@ -848,16 +848,18 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
         raise ParameterError("method", method, "must be 'quadrature' or 'h2'")
     plant = lti(v, actuators=True, band_hz=(lo, hi)) if sys is None else _check_plant(sys)
     cl = closed_loop(v, k, sys=plant)
-    lam, vec = np.linalg.eig(np.asarray(cl.A))
-    if lam.size and np.max(lam.real) >= 0:
+    a = np.asarray(cl.A)
+    # the H2 route's modal form needs the eigenvectors too; quadrature only the poles
+    eig = np.linalg.eig(a) if method == "h2" else None
+    poles = eig[0] if eig is not None else np.linalg.eigvals(a)
+    if poles.size and np.max(poles.real) >= 0:
         raise ModelError(f"the closed loop of {v.name!r} with controller {k.name!r} is "
-                         f"unstable (max Re(pole) = {np.max(lam.real):.3g} 1/s)")
-    poles = lam
+                         f"unstable (max Re(pole) = {np.max(poles.real):.3g} 1/s)")
     values = {}
     modal = None
     if method == "h2":
         from .car.h2 import MODAL_COND_LIMIT, ModalPlant
-        modal = ModalPlant(cl, (lam, vec))   # stable: checked above
+        modal = ModalPlant(cl, eig)   # stable: checked above
         if modal.cond > MODAL_COND_LIMIT:
             modal = None         # nearly defective: the Gramian's matrix-log path
     for speed in speeds:
