@@ -65,12 +65,12 @@ import numpy as np
 from ...car.model import _ldl_solve_t
 from ...car.params import Car
 from ...errors import ParameterError
-from ...params import FIELD_BOUNDS, FIELD_UNITS, _range_text
+from ...params import FIELD_BOUNDS
 from ...ride import _NODES, _W7, _W15
 from ..paths import vehicle_dict
 from ..reference import BatchResult, evaluate_reference
 from .car_model import _BOUNDS, _Model, batchable
-from .fields import _check_call, _design_params, _field, _leaves, _validate
+from .fields import _check_call, _design_params, _field, _leaves, _mark_range, _validate
 
 __all__ = ["evaluate_car", "batchable"]
 
@@ -237,25 +237,16 @@ def _static(model: _Model, rows: np.ndarray):
     return out["roll"], out["bounce"]
 
 
-def _allowed(fld: str) -> str:
-    if fld in FIELD_BOUNDS:
-        return _range_text(fld, FIELD_UNITS[fld])
-    lo, hi = _BOUNDS[fld]
-    return f"must be a finite number in [{lo:g}, {hi:g}] N/m"
-
-
-def _row_errors(vals, concrete, n) -> np.ndarray:
-    """One-line reason per row with a value out of range (None where valid)."""
+def _row_errors(params: dict, concrete, n) -> np.ndarray:
+    """One-line reason per row with a value out of range (None where valid), on
+    the values the designs end with (a later path overrides an earlier one)."""
     err = np.full(n, None, dtype=object)
-    for col, cps in enumerate(concrete):
-        for cp in cps:
-            fld = _field(cp)
-            lo, hi = _BOUNDS[fld]
-            x = vals[:, col]
-            with np.errstate(invalid="ignore"):
-                out = ~((x >= lo) & (x <= hi))
-            for i in np.flatnonzero(out & np.equal(err, None)):
-                err[i] = str(ParameterError(cp, float(x[i]), _allowed(fld)))
+    for cp in dict.fromkeys(cp for cps in concrete for cp in cps):
+        fld = _field(cp)
+        lo, hi = _BOUNDS[fld]
+        allowed = None if fld in FIELD_BOUNDS else \
+            f"must be a finite number in [{lo:g}, {hi:g}] N/m"    # an anti-roll bar's
+        _mark_range(err, cp, params[cp], _BOUNDS, allowed)
     return err
 
 
@@ -292,7 +283,7 @@ def evaluate_car(base, paths, values, speeds=(10.0, 30.0), outputs=("bounce_acc_
         return evaluate_reference(data, paths, vals, speeds, outputs, band, road, rtol)
     n = vals.shape[0]
     params = _design_params(leaves, concrete, vals)
-    errors = _row_errors(vals, concrete, n)
+    errors = _row_errors(params, concrete, n)
     model = _Model(base, data, params, set(flat), n)
     model.precharge_errors(errors)
     model.cylinder_errors(errors)

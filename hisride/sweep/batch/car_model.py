@@ -9,10 +9,9 @@ import re
 import numpy as np
 
 from ...car.params import Car
-from ...errors import ParameterError
 from ...params import FIELD_BOUNDS
 from ..paths import apply, build
-from .fields import _NO_RIDE_EFFECT, _field, _leaves
+from .fields import _NO_RIDE_EFFECT, _field, _leaves, _mark_precharge, _mark_rod
 
 _AFFINE = re.compile(r"^(body\.(mass|roll_inertia|pitch_inertia)"
                      r"|corners\[\d+\]\.(unsprung_mass|tyre_stiffness|tyre_damping"
@@ -95,11 +94,8 @@ class _Model:
             if not {"bore", "rod"} & set(fields):
                 continue
             cyl = hyd.cylinder(corner)
-            bore = fields.get("bore", np.full(self.n, cyl.bore))
-            rod = fields.get("rod", np.full(self.n, cyl.rod))
-            for i in np.flatnonzero((rod >= bore) & np.equal(err, None)):
-                err[i] = str(ParameterError(f"hydraulics.cylinders.{corner}.rod", float(rod[i]),
-                                            f"must be smaller than the bore ({float(bore[i])} m)"))
+            _mark_rod(err, f"hydraulics.cylinders.{corner}.rod", fields.get("rod", cyl.rod),
+                      fields.get("bore", cyl.bore))
 
     def _ports(self, net, rows: np.ndarray):
         """(signed areas (P, len(rows)) [m^2], chamber capacitances (P, len(rows))
@@ -138,13 +134,10 @@ class _Model:
             if acc is None or acc.gas_volume is not None or \
                     not {"precharge_pressure", "pressure"} & set(fields):
                 continue
-            rows = np.arange(self.n)
-            p0 = fields.get("precharge_pressure", np.full(self.n, acc.precharge_pressure))
-            pm = fields.get("pressure", np.full(self.n, acc.pressure))
-            where = f"hydraulics.circuits[{c}].taps[{j}].accumulator.precharge_pressure"
-            for i in rows[(p0 > pm) & np.equal(err, None)]:
-                err[i] = str(ParameterError(where, float(p0[i]), f"must be at most the static "
-                                                                 f"pressure ({float(pm[i]):g} Pa)"))
+            _mark_precharge(err, f"hydraulics.circuits[{c}].taps[{j}].accumulator."
+                                 "precharge_pressure",
+                            fields.get("precharge_pressure", acc.precharge_pressure),
+                            fields.get("pressure", acc.pressure))
 
     def matrices(self, rows: np.ndarray):
         """(M, C, K, K_t, C_t) of the designs ``rows``, each (len(rows), ...)."""

@@ -118,49 +118,55 @@ def _check_modelled(model, paths, concrete) -> None:
                                      f"names {cp}, which the batched evaluator does not model")
 
 
+def _mark(err: np.ndarray, mask: np.ndarray, reason) -> None:
+    """``reason(i)`` into ``err[i]`` for the rows of ``mask`` that have none yet."""
+    for i in np.flatnonzero(mask & np.equal(err, None)):
+        err[i] = reason(i)
+
+
+def _mark_range(err, cp: str, x, bounds=FIELD_BOUNDS, allowed: str | None = None) -> None:
+    """Rows whose value ``x`` of the concrete path ``cp`` is outside ``bounds``."""
+    fld = _field(cp)
+    lo, hi = bounds[fld]
+    allowed = _range_text(fld, FIELD_UNITS[fld]) if allowed is None else allowed
+    x = np.broadcast_to(x, err.shape)
+    with np.errstate(invalid="ignore"):
+        out = ~((x >= lo) & (x <= hi))
+    _mark(err, out, lambda i: str(ParameterError(cp, float(x[i]), allowed)))
+
+
+def _mark_rod(err, where: str, rod, bore) -> None:
+    """Rows whose rod is as wide as its bore (the Cylinder's own check)."""
+    rod, bore = np.broadcast_to(rod, err.shape), np.broadcast_to(bore, err.shape)
+    _mark(err, rod >= bore, lambda i: str(ParameterError(
+        where, float(rod[i]), f"must be smaller than the bore ({float(bore[i])} m)")))
+
+
+def _mark_precharge(err, where: str, p0, pm) -> None:
+    """Rows whose precharge is above the static pressure (the Accumulator's check)."""
+    p0, pm = np.broadcast_to(p0, err.shape), np.broadcast_to(pm, err.shape)
+    _mark(err, p0 > pm, lambda i: str(ParameterError(
+        where, float(p0[i]), f"must be at most the static pressure ({float(pm[i]):g} Pa)")))
+
+
 def _row_errors(model, vals, concrete, n) -> np.ndarray:
     """One-line reason per invalid row (None where valid), as hisride's own checks word it."""
     err = np.full(n, None, dtype=object)
-    bad = np.zeros(n, dtype=bool)
-    done = set()
-    for col, cps in enumerate(concrete):
-        for cp in cps:
-            if cp in done:
-                continue
-            done.add(cp)
-            x = model.values[cp]
-            fld = _field(cp)
-            lo, hi = FIELD_BOUNDS[fld]
-            with np.errstate(invalid="ignore"):
-                out = ~((x >= lo) & (x <= hi))
-            for i in np.flatnonzero(out & ~bad):
-                err[i] = str(ParameterError(cp, float(x[i]), _range_text(fld, FIELD_UNITS[fld])))
-            bad |= out
+    for cp in dict.fromkeys(cp for cps in concrete for cp in cps):
+        _mark_range(err, cp, model.values[cp])
     for side in ("left", "right"):
         key = f"hydraulics.cylinders.{side}"
         if model.base.hydraulics is None or not ({f"{key}.bore", f"{key}.rod"} & model.varied):
             continue
-        bore = np.broadcast_to(model.values[f"{key}.bore"], (n,))
-        rod = np.broadcast_to(model.values[f"{key}.rod"], (n,))
-        out = (rod >= bore) & ~bad
-        for i in np.flatnonzero(out):
-            err[i] = str(ParameterError(f"{key}.rod", float(rod[i]),
-                                        f"must be smaller than the bore ({float(bore[i])} m)"))
-        bad |= out
+        _mark_rod(err, f"{key}.rod", model.values[f"{key}.rod"], model.values[f"{key}.bore"])
     for c in model.circuits:                 # a precharge is at most the static pressure
         for op in _all_ops(c.ops):
             if op.kind != "branch" or "p0" not in op.paths:
                 continue
             if not ({op.paths["p0"], op.paths["p"]} & model.varied):
                 continue
-            p0 = np.broadcast_to(model.values[op.paths["p0"]], (n,))
-            pm = np.broadcast_to(model.values[op.paths["p"]], (n,))
-            out = (p0 > pm) & ~bad
-            for i in np.flatnonzero(out):
-                err[i] = str(ParameterError(op.paths["p0"], float(p0[i]),
-                                            f"must be at most the static pressure "
-                                            f"({float(pm[i]):g} Pa)"))
-            bad |= out
+            _mark_precharge(err, op.paths["p0"], model.values[op.paths["p0"]],
+                            model.values[op.paths["p"]])
     return err
 
 
