@@ -233,8 +233,14 @@ def edge_admittance(edge: Edge, fluid: Fluid, s, cache: dict | None = None) -> n
     return out
 
 
-def _tap_chain(tap: Tap, fluid: Fluid, s: np.ndarray, cache: dict):
-    return el.chain(tap.branch.elements, fluid, s, cache)
+def _tap_chain(tap: Tap, fluid: Fluid, s: np.ndarray, cache: dict, values=None):
+    """The branch chain (a, b, c, d) of a tap, from :func:`_excess_chain` as an
+    edge's (``values`` likewise); the identity for a branch of no elements."""
+    if not tap.branch.elements:
+        one = np.ones(s.shape, dtype=complex)
+        return one, 0 * one, 0 * one, one
+    e, b, c, f = _excess_chain(tap.branch.elements, fluid, s, cache, values)
+    return 1 + e, b, c, 1 + f
 
 
 def tap_admittance(tap: Tap, fluid: Fluid, s, cache: dict | None = None) -> np.ndarray:
@@ -275,13 +281,7 @@ def _tap_over_s(tap: Tap, fluid: Fluid, s: np.ndarray, s_safe: np.ndarray,
     [m^3/Pa], scalar or array broadcasting against ``s``) given, those instead
     of the tap's own."""
     cap = tap.branch.accumulator.capacitance if capacitance is None else capacitance
-    if values is None:
-        a, b, c, d = _tap_chain(tap, fluid, s, cache)
-    elif tap.branch.elements:
-        e, b, c, f = _excess_chain(tap.branch.elements, fluid, s, cache, values)
-        a, d = 1 + e, 1 + f
-    else:
-        a, b, c, d = 1.0, 0.0, 0.0, 1.0
+    a, b, c, d = _tap_chain(tap, fluid, s, cache, values)
     return (c / s_safe + d * cap) / (a + b * s * cap)
 
 
