@@ -933,6 +933,21 @@ def _stage(F, I, W, X, guess, base, u, h, jx, minv, piv, isc, f, dx, state, stat
     return False
 
 
+@nb.njit(**_JIT, inline="always")
+def _stage_power(F, I, W, X, guess, base, u, h, jx, minv, piv, isc, f, dx, state,  # noqa: E741
+                 stats, kappa, maxit, energy):
+    """:func:`_stage`, then (with ``energy``) the road's power and the
+    dissipation at its solution X: (solved, p, q); p = q = 0 without energy."""
+    if not _stage(F, I, W, X, guess, base, u, h, jx, minv, piv, isc, f, dx, state, stats,
+                  kappa, maxit):
+        return False, 0.0, 0.0
+    if not energy:
+        return True, 0.0, 0.0
+    _rhs(F, I, W, X, u, f)
+    p, q, _ = _power(F, I, W, X, u, False)
+    return True, p, q
+
+
 @nb.njit(**_JIT)
 def _integrate(F, I, x0, hs, u0, u1, u2, out_at, rtol, atol, energy, theta_refresh,  # noqa: E741
                kappa, maxit, predictor, nwork, xs, ws, xlast, stats):
@@ -974,7 +989,6 @@ def _integrate(F, I, x0, hs, u0, u1, u2, out_at, rtol, atol, energy, theta_refre
     stats[1] += 1
     work_in = 0.0
     work_diss = 0.0
-    p1 = q1 = 0.0
     hold = 0.0
     if out_at[0] >= 0:
         xs[:, out_at[0]] = x
@@ -989,13 +1003,11 @@ def _integrate(F, I, x0, hs, u0, u1, u2, out_at, rtol, atol, energy, theta_refre
             isc[j] = 1.0 / (atol + rtol * abs(x[j]))
             base[j] = x[j]
             guess[j] = x[j] + gamma * h * K[j] + c2 * (xold[j] - x[j] + hold * K[j])
-        if not _stage(F, I, W, X1, guess, base, ua, h, jx, minv, piv, isc, f, dx, state,
-                      stats, kappa, maxit):
+        ok, p1, q1 = _stage_power(F, I, W, X1, guess, base, ua, h, jx, minv, piv, isc, f, dx,
+                                  state, stats, kappa, maxit, energy)
+        if not ok:
             xlast[:] = x
             return i
-        if energy:
-            _rhs(F, I, W, X1, ua, f)
-            p1, q1, _ = _power(F, I, W, X1, ua, False)
         for j in range(n):
             k1 = (X1[j] - x[j]) / (gamma * h)
             base[j] = x[j] + (1.0 - gamma) * h * k1
@@ -1003,13 +1015,12 @@ def _integrate(F, I, x0, hs, u0, u1, u2, out_at, rtol, atol, energy, theta_refre
                 guess[j] = x[j] + h * K[j] + (k1 - K[j]) * h / (2.0 * gamma)
             else:
                 guess[j] = x[j] + h * k1
-        if not _stage(F, I, W, X2, guess, base, ub, h, jx, minv, piv, isc, f, dx, state,
-                      stats, kappa, maxit):
+        ok, p2, q2 = _stage_power(F, I, W, X2, guess, base, ub, h, jx, minv, piv, isc, f, dx,
+                                  state, stats, kappa, maxit, energy)
+        if not ok:
             xlast[:] = x
             return i
         if energy:
-            _rhs(F, I, W, X2, ub, f)
-            p2, q2, _ = _power(F, I, W, X2, ub, False)
             work_in += h * ((1.0 - gamma) * p1 + gamma * p2)
             work_diss += h * ((1.0 - gamma) * q1 + gamma * q2)
         for j in range(n):
