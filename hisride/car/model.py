@@ -65,7 +65,12 @@ def _stiffness_t(car: Car, s: np.ndarray) -> np.ndarray:
 def road_forcing(car: Car, s) -> np.ndarray:
     """F(s) = K_t + s C_t, shape (n, n_dofs, n_corners) [N/m]."""
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    return mech.road_stiffness(car) + s[:, None, None] * mech.road_damping(car)
+    return _forcing_t(car, s).transpose(2, 0, 1)
+
+
+def _forcing_t(car: Car, s: np.ndarray) -> np.ndarray:
+    """F(s) with frequency last, (n_dofs, n_corners, n)."""
+    return mech.road_stiffness(car)[:, :, None] + mech.road_damping(car)[:, :, None] * s
 
 
 #: A pivot of the unpivoted LDL^T smaller than this times its diagonal entry
@@ -112,9 +117,7 @@ def _ldl_solve_t(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _solve(car: Car, s) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        d_t = _stiffness_t(car, s)
-        f_t = (mech.road_stiffness(car)[:, :, None] + mech.road_damping(car)[:, :, None] * s)
-        t = _ldl_solve_t(d_t, f_t).transpose(2, 0, 1)
+        t = _ldl_solve_t(_stiffness_t(car, s), _forcing_t(car, s)).transpose(2, 0, 1)
     bad = ~np.all(np.isfinite(t), axis=(1, 2))
     if np.any(bad):
         raise ModelError(f"the dynamic stiffness is singular at f = {abs(s[bad][0]) / 2 / np.pi:g} "
