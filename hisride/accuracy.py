@@ -5,6 +5,7 @@ For every entry of the displacement FRFs T (4x2) and the output FRFs H
 
     mag error   = max_band |T_lti - T_exact| / N
     phase error = max |angle(T_lti / T_exact)|  where |T_exact| > 10 % of N
+                                                 and T_lti != 0
     N           = max(max_band |T_exact|, 0.1 % of max_ref |T_exact|)
 
 with ``ref`` the band joined with the reference band 0-20 Hz
@@ -72,8 +73,22 @@ def entry_errors(approx: np.ndarray, exact: np.ndarray,
     scale = peak if floor is None else np.maximum(peak, floor)
     mag = np.max(np.abs(approx - exact), axis=0) / np.where(scale > 0, scale, 1.0)
     big = np.abs(exact) > 0.1 * scale
-    ratio = np.where(big, approx / np.where(big, exact, 1.0), 1.0)
-    phase = np.max(np.abs(np.degrees(np.angle(ratio))), axis=0)
+    # The largest |angle(approx / exact)| is found on tan(|angle| / 2) =
+    # |Im z| / (|z| + Re z), z = approx conj(exact) (same angle, increasing
+    # in it, no complex division or arctan per point), and the angle is
+    # taken at that point only.
+    z = np.where(big, approx * np.conj(exact), 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half = np.abs(z.imag) / (np.abs(z) + z.real)
+    gap = np.isnan(half)            # 0 / 0: z = 0 (angle 0) or z < 0 (angle 180 deg)
+    if gap.any():
+        half = np.where(gap & ~np.isnan(z), np.where(z.real < 0, np.inf, 0.0), half)
+    k = np.argmax(half, axis=0)[None]
+    a_k = np.take_along_axis(approx, k, axis=0)[0]
+    e_k = np.take_along_axis(exact, k, axis=0)[0]
+    big_k = (np.abs(e_k) > 0.1 * scale) & (a_k != 0)     # a zero has no phase
+    ratio = np.where(big_k, a_k / np.where(big_k, e_k, 1.0), 1.0)
+    phase = np.abs(np.degrees(np.angle(ratio)))
     return mag, phase
 
 

@@ -69,6 +69,13 @@ Measured on the canonical car (``benchmarks/bench_reduce.py``): 34 states
 full model: 0.72 % / 0.64 deg), cond(A) 1.4e7 -> 246; orders 14-16 miss
 the phase bound by 5-20 %.  A conventional car (no hydraulics: 8 states, no fast pole, exact)
 is returned unchanged.
+
+The search is most of the time (the construction is ~2 ms): the orders are
+screened six at a time on one batched eigen-decomposition (padded, the rate
+inputs folded into the height form, fast modes as their static gains;
+tested equal to each candidate judged alone), and only an order that passes
+the screen is split, judged on every fourth point, then on the whole grid.
+18 ms for the canonical car's whole search (goal 20 ms; 43 ms order by order).
 """
 
 from __future__ import annotations
@@ -103,14 +110,16 @@ _HSV_RTOL = 1e-10
 #: Grid points for the input/output scaling of step 2.
 _SCALE_POINTS = 201
 #: Candidates are screened on every 20th point of the band grid (without
-#: the roll-off check), and the screen passes them to the whole grid up to
-#: this excess (a coarse grid's sampled peaks can read a passing model as
-#: ~20 % outside).
+#: the roll-off check), then on every _MEDIUM_STEP-th, with the whole grid's
+#: normalisers: a subset's errors never exceed the grid's, so a candidate
+#: above the bound there is above it on the grid and its full judge is
+#: skipped.  One up to _SCREEN_SLACK outside on the coarse points is kept
+#: (not judged) for the "best of all" when no order passes.
 _SCREEN_STEP = 20
 _SCREEN_SLACK = 1.5
-# A second screen, strict, on every _MEDIUM_STEP-th point: a candidate above the
-# bound there is above it on the whole grid, so its full judge is skipped.
 _MEDIUM_STEP = 4
+# Orders screened together (one batched eigen-decomposition).
+_SCREEN_BATCH = 6
 
 
 @dataclass(frozen=True)
@@ -223,7 +232,11 @@ def fast_split(a, b, c, d, limit: float):
         return a, b, c, d, 0
     t, u, k = sla.schur(a, output="real", sort=lambda re, im: np.hypot(re, im) <= limit)
     t11, t12, t22 = t[:k, :k], t[:k, k:], t[k:, k:]
-    x = sla.solve_sylvester(t11, -t22, -t12) if k else np.zeros((0, n - k))
+    if k:   # T11 X - X T22 = -T12 on the quasi-triangular blocks as they are (LAPACK trsyl)
+        x, scale, info = sla.lapack.dtrsyl(t11, t22, -t12, isgn=-1)
+        x = x / scale if info == 0 and scale > 0 else np.full_like(t12, np.nan)
+    else:
+        x = np.zeros((0, n - k))
     if not np.all(np.isfinite(x)):
         raise ModelError(f"the modes within {limit:.4g} rad/s cannot be separated from "
                          "the faster ones (a pole on the limit)")
@@ -236,6 +249,17 @@ def fast_split(a, b, c, d, limit: float):
 
 # ------------------------------------------------------ step 2: balancing
 
+def _resolvent(omega: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """1 / (j omega - lambda) for every frequency (axis -2) and pole (axis -1),
+    in real arithmetic: numpy's complex division is several times slower."""
+    x = -lam.real[..., None, :]
+    y = omega[:, None] - lam.imag[..., None, :]
+    den = x * x + y * y
+    out = np.empty(den.shape, dtype=complex)
+    out.real, out.imag = x / den, -y / den
+    return out
+
+
 def _frf(a, b, c, d, omega) -> np.ndarray:
     """C (j omega I - A)^-1 B + D, shape (n_omega, p, m): eigen-decomposition,
     one linear solve per frequency when the eigenvectors are ill conditioned."""
@@ -245,13 +269,16 @@ def _frf(a, b, c, d, omega) -> np.ndarray:
     lam, vec = np.linalg.eig(a)
     if np.linalg.cond(vec) < 1e8:
         cv, wb = c @ vec, np.linalg.solve(vec, b)
-        res = 1.0 / (1j * omega[:, None] - lam[None, :])
+        res = _resolvent(omega, lam)
         p, m = c.shape[0], b.shape[1]
         weights = (cv[:, :, None] * wb[None, :, :]).transpose(1, 0, 2).reshape(n, p * m)
-        return (res @ weights).reshape(omega.size, p, m) + d
-    eye = np.eye(n)
-    x = np.linalg.solve(1j * omega[:, None, None] * eye - a, np.broadcast_to(b, (omega.size,) + b.shape))
-    return c @ x + d
+        g = (res @ weights).reshape(omega.size, p, m)
+    else:
+        eye = np.eye(n)
+        g = c @ np.linalg.solve(1j * omega[:, None, None] * eye - a,
+                                np.broadcast_to(b, (omega.size,) + b.shape))
+    g += d     # in place: a second large temporary costs more than the product here
+    return g
 
 
 def _psd_factor(p: np.ndarray) -> np.ndarray:
@@ -349,11 +376,79 @@ class _Reference:
         sub = np.unique(np.r_[np.arange(0, self.grid.size, _MEDIUM_STEP), self.grid.size - 1])
         self.medium = (self.grid[sub], self.exact[sub])
 
-    def _responses(self, a, b, c, d, omega):
-        g = _frf(a, b[:, self.cols], c[self.rows], d[np.ix_(self.rows, self.cols)], omega)
+    def _select(self, a, b, c, d):
+        """The judged block (B, C, D, D_1): with a vehicle the height
+        response T(s) = G_xi(s) + s G_xidot(s) as one system,
+        C (sI - A)^-1 (B_0 + A B_1) + (D_0 + C B_1) + s D_1 (from
+        s (sI - A)^-1 = I + A (sI - A)^-1, exact for any realisation), so the
+        rate inputs cost no second response; D_1 None without one."""
+        b, c, d = b[:, self.cols], c[self.rows], d[np.ix_(self.rows, self.cols)]
         if self.v is None:
-            return g
-        return g[:, :, :2] + 1j * omega[:, None, None] * g[:, :, 2:]
+            return b, c, d, None
+        b1 = b[:, 2:]
+        return b[:, :2] + a @ b1, c, d[:, :2] + c @ b1, d[:, 2:]
+
+    def _responses(self, a, b, c, d, omega):
+        b, c, d, d1 = self._select(a, b, c, d)
+        g = _frf(a, b, c, d, omega)
+        if d1 is not None and np.any(d1):
+            g += 1j * omega[:, None, None] * d1
+        return g
+
+    def screen(self, cands, limit: float, bound_mag: float, bound_phase: float) -> np.ndarray:
+        """The coarse judge's excess of several candidates at once, each with
+        its poles beyond ``limit`` residualised (``inf``: unstable).
+
+        The candidates (A, B, C, D) are padded to one size with decoupled
+        modes at -1 rad/s (no B, no C: they add nothing to the response) and
+        expanded on one batched eigen-decomposition: one call per batch of
+        orders rather than a dozen per order.  A residualised mode
+        contributes its static gain, -r_i / lambda_i for every frequency,
+        which is what :func:`fast_split` leaves of it.  A candidate whose
+        eigenvectors are ill conditioned (1-norm condition >= 1e8) is split
+        and judged alone (:meth:`judge`).
+        """
+        grid, exact = self.coarse
+        k, n = len(cands), max(c[0].shape[0] for c in cands)
+        p, m = exact.shape[1:]
+        aa = np.tile(-np.eye(n), (k, 1, 1))
+        bb = np.zeros((k, n, m))
+        b1 = np.zeros((k, n, m))
+        cc = np.zeros((k, p, n))
+        dd = np.empty((k, p, m))
+        d1 = np.zeros((k, p, m))
+        for i, (a, b, c, d) in enumerate(cands):
+            r = a.shape[0]
+            aa[i, :r, :r] = a
+            bb[i, :r], cc[i, :, :r], dd[i], d1_i = self._select(a, b, c, d)
+            if d1_i is not None:
+                d1[i], b1[i, :r] = d1_i, b[:, self.cols[2:]]
+        lam, vec = np.linalg.eig(aa)
+        inv = np.linalg.inv(vec)
+        alone = (np.abs(vec).sum(axis=1).max(axis=1)
+                 * np.abs(inv).sum(axis=1).max(axis=1)) >= 1e8
+        fast = np.abs(lam) > limit
+        lam_f = np.where(fast, lam, 1.0)
+        cv = cc @ vec
+        weights = (cv[:, :, :, None] * (inv @ bb)[:, None, :, :]).transpose(0, 2, 1, 3)
+        res = _resolvent(grid, lam)                                        # (k, w, n)
+        res = np.where(fast[:, None, :], -1.0 / lam_f[:, None, :], res)
+        g = (res @ weights.reshape(k, n, -1)).reshape(k, grid.size, p, m)
+        g += dd[:, None]
+        # s D_1, plus a residualised mode's s-term on the rate inputs,
+        # -s c_f b1_f / lambda_f (its height-form weight lacks it)
+        d1 = d1 - (cv * np.where(fast, 1.0 / lam_f, 0.0)[:, None, :]) @ (inv @ b1)
+        if np.any(d1):
+            g += 1j * grid[None, :, None, None] * d1[:, None]
+        mag, phase = entry_errors(g.swapaxes(0, 1), exact[:, None], self.scale)
+        out = np.maximum(mag.max(axis=(1, 2)) / bound_mag, phase.max(axis=(1, 2)) / bound_phase)
+        out[np.where(fast, -1.0, lam.real).max(axis=1) >= 0] = np.inf
+        for i in np.flatnonzero(alone):
+            cand = fast_split(*cands[i], limit)[:4]
+            lam_i = np.linalg.eigvals(cand[0]) if cand[0].size else np.zeros(0)
+            out[i] = np.inf if np.any(lam_i.real >= 0) else \
+                _excess(*self.judge(*cand, coarse=True), bound_mag, bound_phase)
+        return out
 
     def judge(self, a, b, c, d, coarse: bool = False, medium: bool = False):
         """(mag, phase, rolloff) arrays per entry of the candidate; ``coarse``:
@@ -383,6 +478,17 @@ def _exact_above(v: Vehicle, hi: float):
     f = np.linspace(hi, ROLLOFF_SPAN * hi, _ROLLOFF_POINTS)
     t = exact_frf(v, f)
     return t, outputs_from_frf(v, 2j * np.pi * f, t)
+
+
+def _screened(ref: _Reference, ab, bb, cb, d, top: int, limit: float, mag: float,
+              phase: float):
+    """(r, candidate, coarse excess) for r = 0..top in order, screened
+    :data:`_SCREEN_BATCH` orders at a time (a search that stops early builds
+    and screens at most one batch more than it needs)."""
+    for start in range(0, top + 1, _SCREEN_BATCH):
+        orders = range(start, min(start + _SCREEN_BATCH, top + 1))
+        cands = [_spa(ab, bb, cb, d, r) for r in orders]
+        yield from zip(orders, cands, ref.screen(cands, limit, mag, phase))
 
 
 def _cond(a) -> float:
@@ -491,14 +597,13 @@ def reduction(sys: control.StateSpace, v: Vehicle | None = None, band_hz=(0.0, 2
     for weights in weightings:
         ab, bb, cb, hsv = _balance(a1, b1, c1, u_scale, weights)
         top = ab.shape[0] if best is None or best[0] > 1.0 else best[1] - 1
-        for r in range(0, top + 1):
-            cand = fast_split(*_spa(ab, bb, cb, d1, r), limit)[:4]
-            lam_r = np.linalg.eigvals(cand[0]) if cand[0].size else np.zeros(0)
-            if np.any(lam_r.real >= 0):
+        for r, cand, coarse in _screened(ref, ab, bb, cb, d1, top, limit, mag, phase_deg):
+            if coarse == np.inf or (coarse > _SCREEN_SLACK and r < ab.shape[0]):
+                continue                                        # unstable, or far outside
+            if coarse > 1.0:     # outside on a subset: outside on the grid
+                skipped.append((r, cand, hsv))
                 continue
-            if _excess(*ref.judge(*cand, coarse=True), mag, phase_deg) > _SCREEN_SLACK \
-                    and r < ab.shape[0]:
-                continue
+            cand = fast_split(*cand, limit)[:4]
             if _excess(*ref.judge(*cand, medium=True), mag, phase_deg) > 1.0:
                 skipped.append((r, cand, hsv))
                 continue
@@ -509,6 +614,7 @@ def reduction(sys: control.StateSpace, v: Vehicle | None = None, band_hz=(0.0, 2
                 break
     if best is None or best[0] > 1.0:
         for r, cand, hsv_r in skipped:        # none passed: the best of all, as judged fully
+            cand = fast_split(*cand, limit)[:4]
             errs = ref.judge(*cand)
             best = consider(best, _excess(*errs, mag, phase_deg), r, cand, errs, hsv_r)
     if best is None:

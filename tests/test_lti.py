@@ -391,3 +391,46 @@ def test_lti_modes_of_a_system_of_another_order(car):
         modes = lti_modes(car, sys)
         for label in ("bounce", "roll"):
             assert modes[label].f_hz == pytest.approx(exact[label].f_hz, rel=0.005)
+
+
+def test_entry_errors_phase_is_the_largest_angle_of_the_ratio():
+    """entry_errors finds the worst phase on tan(|angle| / 2) of approx conj(exact)
+    and takes the angle there only; it must equal the plain definition,
+    max |angle(approx / exact)| over points where |exact| > 10 % of the
+    normaliser and approx != 0, to rounding, with zeros, sign flips (180 deg),
+    NaNs, floors and a broadcast batch axis."""
+    rng = np.random.default_rng(11)
+
+    def plain(approx, exact, floor=None):
+        peak = np.max(np.abs(exact), axis=0)
+        scale = peak if floor is None else np.maximum(peak, floor)
+        big = (np.abs(exact) > 0.1 * scale) & (approx != 0)
+        ratio = np.where(big, approx / np.where(big, exact, 1.0), 1.0)
+        return np.max(np.abs(np.degrees(np.angle(ratio))), axis=0)
+
+    for trial in range(400):
+        shape = (int(rng.integers(1, 40)), 3, 2)
+        exact = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+        approx = exact * (1 + 10.0 ** rng.uniform(-6, 0.5, shape)
+                          * np.exp(1j * rng.uniform(-np.pi, np.pi, shape)))
+        if trial % 5 == 0:
+            approx[0] = 0
+        if trial % 7 == 0:
+            approx[-1] = -exact[-1]
+        if trial % 11 == 0:
+            approx[:] = 0
+        if trial % 13 == 0:
+            approx[min(1, shape[0] - 1)] = np.nan
+        floor = None if trial % 2 else np.abs(exact).max(axis=0) * rng.uniform(0.5, 2.0)
+        with np.errstate(invalid="ignore"):
+            want = plain(approx, exact, floor)
+        _, got = entry_errors(approx, exact, floor)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    exact = rng.standard_normal((30, 1, 3, 2)) + 1j * rng.standard_normal((30, 1, 3, 2))
+    approx = exact * (1 + 0.1 * rng.standard_normal((30, 5, 3, 2)))
+    scale = np.abs(exact).max(axis=0)
+    mag, phase = entry_errors(approx, exact, scale)
+    for i in range(5):
+        m_i, p_i = entry_errors(approx[:, i], exact[:, 0], scale[0])
+        np.testing.assert_array_equal(mag[i], m_i)
+        np.testing.assert_allclose(phase[i], p_i, rtol=1e-13, atol=0)

@@ -241,3 +241,51 @@ def test_no_order_meets_bound_names_best():
     car = hisride.typical()
     with pytest.raises(hisride.ModelError, match=r"the best \(\d+ states\) is .*worst at"):
         reduction(hisride.lti(car), car, fast_factor=5.0)
+
+
+@pytest.mark.parametrize("index", [0, 2, 3])
+def test_batched_screen_equals_each_candidate_judged_alone(index):
+    """The order search screens all orders of a batch on one padded, batched
+    eigen-decomposition, the rate inputs folded into the height form and any
+    fast mode replaced by its static gain; each candidate split by fast_split
+    and judged alone on the same coarse points must read the same excess
+    (1e-9: two algebraically equal evaluations, rounding only), and an
+    unstable one must read inf."""
+    from hisride import reduce as red
+    car = CARS[index]
+    full = hisride.lti(car)
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (full.A, full.B, full.C, full.D))
+    ref = red._Reference(car, (full.input_labels, full.output_labels), (a, b, c, d),
+                         BAND, 2001)
+    a1, b1, c1, d1, _ = red.fast_split(a, b, c, d, LIMIT)
+    ab, bb, cb, _ = red._balance(a1, b1, c1, *red._scales(a1, b1, c1, d1, BAND))
+    cands = [red._spa(ab, bb, cb, d1, r) for r in range(ab.shape[0] + 1)]
+    screened = ref.screen(cands, LIMIT, 0.01, 1.0)
+    n_split = 0
+    for cand, got in zip(cands, screened):
+        split = red.fast_split(*cand, LIMIT)
+        n_split += split[4] > 0
+        lam = np.linalg.eigvals(split[0]) if split[0].size else np.zeros(0)
+        if np.any(lam.real >= 0):
+            assert got == np.inf
+            continue
+        alone = red._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0)
+        assert got == pytest.approx(alone, rel=1e-9)
+    if index == 0:
+        assert n_split >= 2      # the canonical car's search has candidates with fast poles
+    # lti's kick-free state takes no road rate into A's states (B_1 = 0); any
+    # other realisation may: random stable candidates with B_1 != 0 and fast
+    # poles (the residualised mode's s-term on the rate inputs)
+    rng = np.random.default_rng(index)
+    p, m = c.shape[0], b.shape[1]
+    randoms = []
+    for n in (3, 5, 8):
+        poles = -np.r_[rng.uniform(5.0, 400.0, n - 1), rng.uniform(1.5, 4.0) * LIMIT]
+        q = np.linalg.qr(rng.standard_normal((n, n)))[0]
+        randoms.append((q @ np.diag(poles) @ q.T, rng.standard_normal((n, m)),
+                        rng.standard_normal((p, n)), rng.standard_normal((p, m))))
+    for cand, got in zip(randoms, ref.screen(randoms, LIMIT, 0.01, 1.0)):
+        split = red.fast_split(*cand, LIMIT)
+        assert split[4] == 1
+        assert got == pytest.approx(
+            red._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0), rel=1e-9)
