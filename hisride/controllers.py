@@ -52,7 +52,9 @@ from .errors import ModelError, ParameterError
 from .iso2631 import weighting_abs, weighting_block
 from .mechanics import strut_rows
 from .params import Vehicle, safe_name
-from .ride import RMS_KEYS, adaptive_quad, band_gramian, check_road, check_speeds
+from .ride import (RMS_KEYS, WEIGHTED, adaptive_quad_psd, band_gramian, check_road,
+                   check_speeds,
+                   weighted_vehicle)
 from .road import Road, check_speed, profiles, road_block, spectral_matrix
 from .statespace import ACTUATOR_INPUTS, ROAD_INPUTS, freqresp, lti
 from .vehicle import (OUTPUTS, check_band, check_vehicle, dynamic_stiffness, outputs_from_frf,
@@ -188,13 +190,18 @@ class H2Weights:
     LTI model (whose road stops at the fit band) predicts.  Weighting
     W_qs e, large below w_c and negligible in the ride band (|W_qs| = 0.05
     at 1 Hz for the default 0.05 Hz corner, where Wk has already rolled
-    off), makes the optimal loop let the body ride the long waves: the
-    static extension gain becomes a positive spring (+4.6 kN/m per strut in
-    bounce) and the velocity gain a sky damper, so the body follows the road
-    at DC and nothing depends on the road below the fit band: the exact and
-    the LTI models agree within 0.6 % on every key at 10-30 m/s, at a
-    slightly smaller ride benefit.  ``travel_quasistatic=0`` gives the old
-    design.
+    off), makes the optimal loop let the body ride most of the long waves:
+    the static extension gain becomes a positive spring (+4.6 kN/m per
+    strut in bounce) and the velocity gain a sky damper, at a slightly
+    smaller ride benefit.  Most, not all: the controller keeps a pole at
+    -5e-6 rad/s and the strut still follows the road's velocity towards DC
+    (travel ~ f xi), so 8 % of the exact travel and force mean squares lies
+    below 0.01 Hz (64 % with ``travel_quasistatic=0``, the old design).
+    Over 0.01-20 Hz the exact and the LTI evaluations agree within 0.6 % on
+    every key at 10-30 m/s; from 0 Hz the LTI route, whose road is fitted
+    down to 0.002 Hz, reads travel and force 3.4-4.9 % low (40 % for the old
+    design).  What removes the rest in a real car, a levelling loop or a
+    high-pass on the absolute-velocity measurements, is not modelled.
 
     Attributes
     ----------
@@ -391,7 +398,9 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
 #: follow the road's velocity at low frequency (PSD ~ f^-0.5 on the paper's
 #: road, integrable but slow to die out): the passive car's fit, down to
 #: 0.03 Hz (:func:`hisride.road.fit_band_for`), misses 1-2 % of their RMS,
-#: this one about 0.2 % on the canonical car with skyhook.  The band does not
+#: this one about 0.7 % on the canonical car with skyhook (and 3-5 % of the
+#: H2 design's, whose travel follows the road's velocity further down; see
+#: :class:`H2Weights`).  The band does not
 #: depend on the speed, so one fit serves every speed (it is cached).
 EVAL_FIT_BAND = (1e-4, 10.0)
 
@@ -594,13 +603,12 @@ def closed_loop(v: Vehicle, controller: control.StateSpace, sys: control.StateSp
     check_vehicle(v)
     k = _check_controller(controller)
     plant = lti(v, actuators=True) if sys is None else _check_plant(sys)
-    blocks = [plant, k]
-    outs = [o for o in RMS_KEYS if weighted or o not in ("bounce_acc_wk", "roll_acc_we")]
-    if weighted:
-        blocks += [weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
-                   weighting_block("We", "roll_acc", "roll_acc_we")]
+    outs = [o for o in RMS_KEYS if weighted or o not in WEIGHTED]
+    if weighted:     # two blocks, not four: interconnect's cost grows with the blocks
+        plant = weighted_vehicle(v, plant, inputs=plant.input_labels,
+                                 outputs=list(plant.output_labels) + list(WEIGHTED))
     outs = outs + list(ACTUATOR_INPUTS) + ["edot_l", "edot_r"]
-    return control.interconnect(blocks, inplist=list(ROAD_INPUTS), outlist=outs,
+    return control.interconnect([plant, k], inplist=list(ROAD_INPUTS), outlist=outs,
                                 inputs=list(ROAD_INPUTS), outputs=outs,
                                 name=safe_name(f"cl_{v.name}_{k.name}"), check_unused=False)
 
@@ -695,31 +703,44 @@ def _exact_response(v: Vehicle, k: control.StateSpace, f: np.ndarray):
     return outputs_from_frf(v, s, y), u, edot
 
 
-def _quadrature(v, k, road, speed, band):
+def _quadrature(v, k, road, speeds, band, poles) -> dict:
+    """The ride table of every speed by one adaptive quadrature: the speeds
+    share the nodes, so the exact closed loop is solved once per frequency
+    (the panels are bisected until every speed's every column converges);
+    the LTI closed loop's pole frequencies are panel edges (a controller
+    holding a road filter has poles of a few mHz)."""
     lo, hi = band
     idx = {o: i for i, o in enumerate(OUTPUTS)}
+    n_cols = len(RMS_KEYS) + 6
 
     def integrand(f):
         h, u, edot = _exact_response(v, k, f)
-        sx = spectral_matrix(road, f, speed, v.body.track_width)
-        auto = lambda x: np.einsum("nij,njk,nik->ni", np.conj(x), sx, x).real   # noqa: E731
-        sh, su, se = auto(h), auto(u), auto(edot)
-        cross = np.einsum("nij,njk,nik->ni", np.conj(u), sx, edot).real       # Re S_u,edot
-        bound = np.sqrt(np.maximum(su * se, 0.0))                            # |cross| <= bound
-        cols = [sh[:, idx["bounce_acc"]] * weighting_abs("Wk", f) ** 2,
-                sh[:, idx["roll_acc"]] * weighting_abs("We", f) ** 2]
-        cols += [sh[:, idx[key]] for key in RMS_KEYS[2:]]
-        # cross + 2 bound lies in [bound, 3 bound]: never a cancellation near zero
-        cols += [su[:, 0], su[:, 1], cross[:, 0] + 2 * bound[:, 0],
-                 cross[:, 1] + 2 * bound[:, 1], bound[:, 0], bound[:, 1]]
+        wk2, we2 = weighting_abs("Wk", f) ** 2, weighting_abs("We", f) ** 2
+        cols = []
+        for speed in speeds:
+            sx = spectral_matrix(road, f, speed, v.body.track_width)
+            auto = lambda x: np.einsum("nij,njk,nik->ni", np.conj(x), sx, x).real  # noqa: E731
+            sh, su, se = auto(h), auto(u), auto(edot)
+            cross = np.einsum("nij,njk,nik->ni", np.conj(u), sx, edot).real     # Re S_u,edot
+            bound = np.sqrt(np.maximum(su * se, 0.0))                          # |cross| <= bound
+            cols += [sh[:, idx["bounce_acc"]] * wk2, sh[:, idx["roll_acc"]] * we2]
+            cols += [sh[:, idx[key]] for key in RMS_KEYS[2:]]
+            # cross + 2 bound lies in [bound, 3 bound]: never a cancellation near zero
+            cols += [su[:, 0], su[:, 1], cross[:, 0] + 2 * bound[:, 0],
+                     cross[:, 1] + 2 * bound[:, 1], bound[:, 0], bound[:, 1]]
         return np.column_stack(cols)
 
     bps = list(np.linspace(lo, hi, 9)[1:-1])
-    with np.errstate(all="ignore"):
-        ms, _ = adaptive_quad(integrand, lo, hi, rtol=1e-5, breakpoints=bps)
-    rms = [math.sqrt(max(m, 0.0)) for m in ms[:len(RMS_KEYS) + 2]]
-    power = [ms[-4] - 2 * ms[-2], ms[-3] - 2 * ms[-1]]
-    return dict(zip(RMS_KEYS + ACTUATOR_KEYS, rms + power))
+    with np.errstate(all="ignore"):   # a force ~ body velocity: PSD ~ f^-1/2 near 0 Hz
+        ms, _ = adaptive_quad_psd(integrand, lo, hi, rtol=1e-5, breakpoints=bps,
+                                  features=np.unique(np.abs(poles) / (2 * np.pi)))
+    out = {}
+    for j, speed in enumerate(speeds):
+        m = ms[j * n_cols:(j + 1) * n_cols]
+        rms = [math.sqrt(max(x, 0.0)) for x in m[:len(RMS_KEYS) + 2]]
+        power = [m[-4] - 2 * m[-2], m[-3] - 2 * m[-1]]
+        out[speed] = dict(zip(RMS_KEYS + ACTUATOR_KEYS, rms + power))
+    return out
 
 
 #: Relative move of the road poles that :func:`_h2_modal` averages over when
@@ -808,7 +829,10 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
         rows (e.g. ydot_bl = s (y + b theta)); the outputs H (eq. 6), the
         one-sided PSDs S = H^* S_xi H^T (:func:`hisride.road.spectral_matrix`,
         ISO weightings |W|^2 on the accelerations) and the cross-PSD of u and
-        edot are integrated by :func:`hisride.ride.adaptive_quad` (rtol 1e-5;
+        edot are integrated by :func:`hisride.ride.adaptive_quad_psd` (all
+        speeds on shared nodes; from 0 Hz in f = f_s t^2, since a force or a
+        travel that follows the road's velocity has a PSD ~ f^-1/2 there; the
+        LTI loop's pole frequencies as panel edges; rtol 1e-5;
         the power as the integral of Re S_u,edot + 2 sqrt(S_uu S_ee), which
         lies between 1 and 3 times sqrt(S_uu S_ee), less twice that of
         sqrt(S_uu S_ee), so it is accurate relative to RMS(u) RMS(edot) and
@@ -862,9 +886,10 @@ def closed_loop_rms(v: Vehicle, controller: control.StateSpace, road: Road, spee
         modal = ModalPlant(cl, eig)   # stable: checked above
         if modal.cond > MODAL_COND_LIMIT:
             modal = None         # nearly defective: the Gramian's matrix-log path
+    quad = _quadrature(v, k, road, speeds, (lo, hi), poles) if method == "quadrature" else None
     for speed in speeds:
-        if method == "quadrature":
-            values[speed] = _quadrature(v, k, road, speed, (lo, hi))
+        if quad is not None:
+            values[speed] = quad[speed]
         else:
             values[speed] = (_h2_modal(modal, road, v, speed, (lo, hi)) if modal is not None
                              else _h2(cl, road, v, speed, (lo, hi)))
@@ -967,11 +992,8 @@ def simulate_clipped(v: Vehicle, design: ActiveDesign, road: Road, speed: float,
     plant = lti(v, actuators=True) if sys is None else _check_plant(sys)
     meas = list(design.plant.measurements)
     outs = list(RMS_KEYS) + ["edot_l", "edot_r"] + meas
-    car = control.interconnect([plant, weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
-                                weighting_block("We", "roll_acc", "roll_acc_we")],
-                               inplist=list(ROAD_INPUTS) + list(ACTUATOR_INPUTS), outlist=outs,
-                               inputs=list(ROAD_INPUTS) + list(ACTUATOR_INPUTS), outputs=outs,
-                               check_unused=False)
+    car = weighted_vehicle(v, plant, inputs=list(ROAD_INPUTS) + list(ACTUATOR_INPUTS),
+                           outputs=outs)
     a, _, b2, _, c2, _, _, _, _ = design.plant.parts()
     kx, ell = design.state_gain, design.observer_gain
     ap, bp, cp, dp = (np.asarray(m) for m in (car.A, car.B, car.C, car.D))

@@ -26,7 +26,7 @@ import numpy as np
 from .errors import ParameterError
 from .vehicle import check_freqs_hz
 
-__all__ = ["WEIGHTINGS", "weighting", "weighting_block", "weighting_abs"]
+__all__ = ["WEIGHTINGS", "weighting", "weighting_block", "weighting_abs", "polynomials"]
 
 #: ISO 2631-1:1997 Table A.2: f1, f2, f3, f4 [Hz], Q4, f5 [Hz], Q5, f6 [Hz], Q6.
 WEIGHTINGS = {
@@ -101,9 +101,20 @@ def _cascade(name: str):
     return a, b, c, d
 
 
+@functools.lru_cache(maxsize=None)
+def polynomials(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator coefficients of :func:`weighting` (highest
+    power first, s in rad/s), computed once per weighting, read-only."""
+    w = weighting(name)
+    out = tuple(np.asarray(c[0][0], dtype=float) for c in (w.num, w.den))
+    for m in out:
+        m.setflags(write=False)
+    return out
+
+
 def weighting_abs(name: str, freqs_hz) -> np.ndarray:
     """|W(j 2 pi f)| of the weighting ``name`` at ``freqs_hz`` [Hz]."""
     f = check_freqs_hz(freqs_hz)
-    num, den = (np.asarray(c[0][0]) for c in (weighting(name).num, weighting(name).den))
+    num, den = polynomials(name)
     s = 2j * np.pi * f
     return np.abs(np.polyval(num, s) / np.polyval(den, s))

@@ -30,8 +30,8 @@ from .road import Road, check_speed, fit_band_for, road_block, spectral_matrix
 from .statespace import ROAD_INPUTS, vehicle_blocks
 from .vehicle import OUTPUTS, check_band, check_freqs_hz, check_vehicle, output_frf
 
-__all__ = ["RMS_KEYS", "check_road", "check_speeds", "finite_rms", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle",
-           "rms_h2", "band_gramian", "adaptive_quad", "RideRMS", "rms_table", "Simulation",
+__all__ = ["RMS_KEYS", "check_road", "check_speeds", "finite_rms", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle", "WEIGHTED",
+           "rms_h2", "band_gramian", "adaptive_quad", "adaptive_quad_psd", "RideRMS", "rms_table", "Simulation",
            "simulate"]
 
 #: Signals whose RMS hisride reports (SI: m/s^2, rad/s^2, N, m).
@@ -186,6 +186,48 @@ def adaptive_quad(func, a: float, b: float, rtol: float = 1e-5, breakpoints=(),
                      f"(estimated relative error {np.max(total_err / scale):.2e})")
 
 
+def adaptive_quad_psd(func, lo: float, hi: float, rtol: float = 1e-5, breakpoints=(),
+                      atol=None, features=()):
+    """:func:`adaptive_quad` of one-sided PSDs over [lo, hi] Hz, any of which may
+    grow like f^-1/2 towards 0 Hz.
+
+    A response that follows the road's velocity at low frequency (an actuator
+    force proportional to body velocity, the warp of a car on independent
+    tracks) has a PSD ~ f^2 f^-2.5 = f^-1/2 near 0 Hz: integrable, but plain
+    bisection refines towards 0 for twenty levels.  From ``lo = 0`` the first
+    panel [0, f_s] (f_s the first breakpoint, else ``hi``) is integrated in
+    f = f_s t^2, df = 2 f_s t dt, where the integrand is smooth; the rest as
+    :func:`adaptive_quad`.  Each part meets ``rtol`` on its own integral.
+
+    Parameters
+    ----------
+    func, lo, hi, rtol, breakpoints, atol
+        As :func:`adaptive_quad` (frequencies in Hz).
+    features : sequence of float, optional
+        Frequencies [Hz] of features (e.g. the system's slow poles): panel
+        edges too, at t = sqrt(f / f_s) inside the first panel, where a pole
+        of 0.002 Hz would otherwise lie between the first nodes; they do not
+        set f_s.
+
+    Returns
+    -------
+    value, error : ndarray (m,)
+    """
+    cuts = [p for p in features if lo < p < hi]
+    if lo > 0:
+        return adaptive_quad(func, lo, hi, rtol=rtol, breakpoints=list(breakpoints) + cuts,
+                             atol=atol)
+    f_s = min([p for p in breakpoints if lo < p < hi] + [hi])
+    head, head_err = adaptive_quad(lambda t: func(f_s * t * t) * (2 * f_s * t)[:, None],
+                                   0.0, 1.0, rtol=rtol, atol=atol,
+                                   breakpoints=[math.sqrt(p / f_s) for p in cuts if p < f_s])
+    if f_s >= hi:
+        return head, head_err
+    tail, tail_err = adaptive_quad(func, f_s, hi, rtol=rtol,
+                                   breakpoints=list(breakpoints) + cuts, atol=atol)
+    return head + tail, head_err + tail_err
+
+
 def rms_quadrature(v: Vehicle, road: Road, speed: float, band_hz=(0.0, 20.0),
                    rtol: float = 1e-5, method: str = "exact", resonances=None) -> dict:
     """RMS of every signal in :data:`RMS_KEYS` by quadrature of the response PSDs.
@@ -281,15 +323,42 @@ def _weighted_blocks(v: Vehicle, sys=None, band_hz=(0.0, 20.0)) -> list:
                       weighting_block("We", "roll_acc", "roll_acc_we")]
 
 
-def weighted_vehicle(v: Vehicle, sys=None) -> control.StateSpace:
+WEIGHTED = ("bounce_acc_wk", "roll_acc_we")
+
+
+def weighted_vehicle(v: Vehicle, sys=None, inputs=None, outputs=None) -> control.StateSpace:
     """The vehicle's LTI model with the ISO 2631-1 weightings on its accelerations.
 
-    Inputs :data:`hisride.statespace.ROAD_INPUTS`, outputs :data:`RMS_KEYS`.
+    ::
+
+        inputs --> [vehicle] --bounce_acc--> [Wk] --> bounce_acc_wk
+                             --roll_acc----> [We] --> roll_acc_we
+                             --> its other outputs
+
+    Parameters
+    ----------
+    v : Vehicle
+    sys : control.StateSpace, optional
+        The vehicle's LTI model (default ``hisride.lti(v)``), e.g. one with
+        actuators.
+    inputs : sequence of str, optional
+        Of ``sys``'s inputs (default :data:`hisride.statespace.ROAD_INPUTS`).
+    outputs : sequence of str, optional
+        Of ``sys``'s outputs and :data:`WEIGHTED` (default :data:`RMS_KEYS`).
+
+    Returns
+    -------
+    control.StateSpace
+        A plain state-space system, the interconnection flattened: joined into
+        a loop by ``control.interconnect`` (which evaluates a nested
+        interconnection block by block) it costs a third as much.
     """
-    return control.interconnect(_weighted_blocks(v, sys), inplist=list(ROAD_INPUTS),
-                                outlist=list(RMS_KEYS), inputs=list(ROAD_INPUTS),
-                                outputs=list(RMS_KEYS), name=safe_name(f"weighted_{v.name}"),
-                                check_unused=False)
+    inputs = list(ROAD_INPUTS) if inputs is None else list(inputs)
+    outputs = list(RMS_KEYS) if outputs is None else list(outputs)
+    ic = control.interconnect(_weighted_blocks(v, sys), inplist=inputs, outlist=outputs,
+                              inputs=inputs, outputs=outputs, check_unused=False)
+    return control.ss(ic.A, ic.B, ic.C, ic.D, inputs=inputs, outputs=outputs,
+                      states=list(ic.state_labels), name=safe_name(f"weighted_{v.name}"))
 
 
 @dataclass(frozen=True)

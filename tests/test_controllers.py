@@ -91,17 +91,57 @@ def test_h2_design_meets_ride_targets_on_the_exact_model(car, road, plant, desig
 
 
 def test_h2_design_exact_vs_lti_every_key(car, road, plant, designs):
-    # the quasi-static travel weight lets the body follow the long waves, so
-    # the road below the fit band (where the exact and LTI roads differ) no
-    # longer matters: every key agrees, power included (~9 W, of the order of
-    # RMS(u) RMS(edot), so a relative tolerance is meaningful)
+    """Over a band the evaluation's road filter covers (0.01-20 Hz; the fit
+    reaches 2e-3 Hz at 20 m/s) the exact and LTI evaluations agree within 2 %
+    on every key, power included (~9 W, of the order of RMS(u) RMS(edot), so a
+    relative tolerance is meaningful).  From 0 Hz the ride signals and the
+    power still do; the design's strut travel and force follow the road's
+    velocity towards DC (a controller pole at 5e-6 rad/s), so part of their
+    exact mean square lies far below the fit band, where the rational road is
+    flat: the LTI route falls short by no more than what the exact loop holds
+    below 0.01 Hz (plus 2 %)."""
+    slow = ("deflection_left", "deflection_right", "force_left", "force_right")
     for m in ("h2syn", "lqg"):
         k = designs[m].controller
-        ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
-        lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
+        ex, lt = (hc.closed_loop_rms(car, k, road, [SPEED], band_hz=(0.01, 20.0), method=meth,
+                                     sys=plant).values[SPEED] for meth in ("quadrature", "h2"))
         for key in RMS_KEYS + hc.ACTUATOR_KEYS:
             assert lt[key] == pytest.approx(ex[key], rel=0.02), (m, key)
-        assert ex["power_left"] > 1.0
+        ex0, lt0 = (hc.closed_loop_rms(car, k, road, [SPEED], method=meth,
+                                       sys=plant).values[SPEED] for meth in ("quadrature", "h2"))
+        for key in RMS_KEYS + hc.ACTUATOR_KEYS:
+            if key not in slow:
+                assert lt0[key] == pytest.approx(ex0[key], rel=0.02), (m, key)
+        for key in slow:
+            below = ex0[key] ** 2 - ex[key] ** 2          # exact content below 0.01 Hz
+            assert below > 0.05 * ex0[key] ** 2, (m, key)
+            assert lt0[key] < ex0[key]
+            assert ex0[key] ** 2 - lt0[key] ** 2 <= below + 0.02 * ex0[key] ** 2, (m, key)
+        assert ex0["power_left"] > 1.0
+
+
+def test_closed_loop_quadrature_resolves_the_quasi_static_travel(car, road, plant, designs):
+    """The H2 design's travel and force PSDs grow like f^-1/2 towards 0 Hz
+    (the strut follows the road's velocity): the adaptive quadrature (first
+    panel in f = f_s t^2, the loop's poles as panel edges, the speeds on shared
+    nodes) against a 16,001-point Simpson rule in log f from 1e-14 Hz, the
+    rest below taken as the f^-1/2 tail 2 f S(f).  1e-5: the log-grid rule's
+    own error; the plain bisection of before stopped 4 % short."""
+    from scipy.integrate import simpson
+    from hisride.road import spectral_matrix
+    from hisride.vehicle import OUTPUTS
+    k = designs["lqg"].controller
+    got = hc.closed_loop_rms(car, k, road, [10.0, SPEED], sys=plant).values
+    lf = np.linspace(math.log(1e-14), math.log(20.0), 16001)
+    f = np.exp(lf)
+    h, u, _ = hc._exact_response(car, k, f)
+    for speed in (10.0, SPEED):
+        sx = spectral_matrix(road, f, speed, car.body.track_width)
+        for key, x, i in (("deflection_left", h, OUTPUTS.index("deflection_left")),
+                          ("force_left", u, 0)):
+            psd = np.einsum("nj,njk,nk->n", np.conj(x[:, i]), sx, x[:, i]).real
+            ms = simpson(psd * f, x=lf) + 2 * psd[0] * f[0]
+            assert got[speed][key] == pytest.approx(math.sqrt(ms), rel=1e-5), (speed, key)
 
 
 def test_lti_evaluation_by_modes_equals_the_band_gramian(car, road, plant, designs):

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..iso2631 import weighting_abs
-from ..ride import adaptive_quad, check_road
+from ..ride import adaptive_quad_psd, check_road
 from ..road import check_speed, synthesis_grid, temporal_psd, track_coherence
 from ..vehicle import check_band, check_freqs_hz
 from .mechanics import geometry
@@ -164,16 +164,9 @@ def car_rms_quadrature(car: Car, road, speed: float, band_hz=(0.0, 20.0), rtol: 
     dg = np.diff(grid)
     atol = [1e-12 * float(np.sum(0.5 * (terms[k][1:] + terms[k][:-1]) * dg)) for k in keys]
     with np.errstate(all="ignore"):
-        if lo > 0:
-            ms, _ = adaptive_quad(integrand, lo, hi, rtol=rtol, breakpoints=bps, atol=atol)
-        else:
-            # f = f_s t^2 on [0, f_s]: a PSD that grows like f^-1/2 towards 0 Hz (the
-            # warp of a car on independent tracks, coherence "none") is then smooth
-            f_s = min(p for p in bps + [hi] if p > 0)
-            ms, _ = adaptive_quad(lambda t: integrand(f_s * t * t) * (2 * f_s * t)[:, None],
-                                  0.0, 1.0, rtol=rtol, atol=atol)
-            ms = ms + adaptive_quad(integrand, f_s, hi, rtol=rtol, breakpoints=bps,
-                                    atol=atol)[0]
+        # from 0 Hz in f = f_s t^2: the warp of a car on independent tracks
+        # (coherence "none") has PSDs growing like f^-1/2 towards 0 Hz
+        ms, _ = adaptive_quad_psd(integrand, lo, hi, rtol=rtol, breakpoints=bps, atol=atol)
     out = {k: float(math.sqrt(max(m, 0.0))) if math.isfinite(m) else math.nan
            for k, m in zip(keys, ms)}
     bad = [k for k, val in out.items() if not math.isfinite(val)]

@@ -9,11 +9,9 @@ coherence varies by design (:func:`_reduce_factors`).
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
-from ...iso2631 import weighting
+from ...iso2631 import polynomials
 from ...road import track_psds
 
 
@@ -62,16 +60,9 @@ class _Weights:
         return out
 
 
-@functools.lru_cache(maxsize=None)
-def _weighting_poly(name: str):
-    """Numerator and denominator coefficients of the ISO 2631-1 weighting ``name``."""
-    w = weighting(name)
-    return tuple(np.asarray(c[0][0], dtype=float) for c in (w.num, w.den))
-
-
 def _weighting_sq(name, f) -> np.ndarray:
     """|W(j 2 pi f)|^2 (as :func:`hisride.iso2631.weighting_abs`, any shape)."""
-    num, den = _weighting_poly(name)
+    num, den = polynomials(name)
     s = 2j * np.pi * np.asarray(f, dtype=float)
     return np.abs(np.polyval(num, s) / np.polyval(den, s)) ** 2
 
