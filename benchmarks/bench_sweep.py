@@ -16,8 +16,11 @@ design and speed, and the H2 route of ``examples/design_sweep.py``
 (``rms_h2(ride_system(v, road, speed))``); and the worst relative difference
 of the batch from ``rms_quadrature`` on a sample including corners of the
 box; then the example sweep (its 2^20 designs, ``examples/sweep_typical.toml``)
-through ``run_sweep`` on 1 and 2 embedded Dask workers (goal: 2 workers
->= 1.7 x one), their tables compared, and the largest worker's memory
+through ``run_sweep`` on 1 and 2 embedded Dask workers, alternated over three
+rounds, best of each (goal: 2 workers >= 1.7 x one), beside the machine's own
+2-process scaling on pure CPU work measured before each round (the ceiling at
+that moment), their tables compared,
+and the largest worker's memory
 (``--no-workers`` skips this part).  Also the full car: designs/s of
 :func:`hisride.sweep.batch.car.evaluate_car` on ``full_car_roll_his`` (valves,
 accumulators, springs and mass; the mechanics alone; and with pipe diameters
@@ -125,15 +128,49 @@ def per_design_loops(base, paths, values):
     return len(designs) / t_q, len(designs) / t_h2
 
 
-def workers_scaling(n_designs=2 ** 20):
+def _spin(seconds):
+    """CPU work for ``seconds``: a Python loop and a small BLAS product, as the
+    evaluator mixes them; returns the rounds done."""
+    import time as _time
+    a = np.random.default_rng(0).random((200, 200))
+    t, n = _time.perf_counter(), 0
+    while _time.perf_counter() - t < seconds:
+        x = 0
+        for i in range(20000):
+            x += i * i
+        a @ a
+        n += 1
+    return n
+
+
+def machine_scaling(seconds=3.0):
+    """The machine's own 2-process throughput over one process's on pure CPU
+    work (the ceiling of any 2-worker speed-up at that moment: on this VM it
+    moves between about 1.6 and 2.1 from minute to minute)."""
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(1) as pool:
+        one = pool.map(_spin, [seconds])[0]
+    with ctx.Pool(2) as pool:
+        two = sum(pool.map(_spin, [seconds, seconds]))
+    return two / one
+
+
+def workers_scaling(n_designs=2 ** 20, rounds=3):
     """The example spec's first ``n_designs`` through ``run_sweep`` on 1 and on
-    2 embedded workers, the tables compared, and the largest worker RSS
+    2 embedded workers, alternated for ``rounds`` rounds (the VM has another
+    tenant whose load comes and goes: each count's best round is reported, with
+    every round beside it), the tables compared, and the largest worker RSS
     (children's ru_maxrss) [MB].  Rates over the whole run (cluster start and
-    the final merge included) and over the compute phase alone."""
+    the final merge included) and over the compute phase alone.  The client's
+    own first imports (Dask, pyarrow) are paid before the first round, so that
+    neither count is charged them."""
     import resource
     import tempfile
 
+    import dask.distributed
     import pyarrow.parquet as pq
+    assert dask.distributed.Client      # the client's imports, paid before timing
 
     from hisride.sweep.runner import run_sweep
     from hisride.sweep.spec import load_spec, parse_spec
@@ -141,25 +178,45 @@ def workers_scaling(n_designs=2 ** 20):
     text = spec_path.read_text().replace("n = 1048576", f"n = {n_designs}")
     spec = parse_spec(text, str(spec_path), spec_path.parent)
     assert spec.n_designs == n_designs and load_spec(spec_path).n_designs >= n_designs
-    out = {}
+    runs = {1: [], 2: []}
+    identical = True
     with tempfile.TemporaryDirectory() as tmp:
-        tables = []
-        for w in (1, 2):
-            d = Path(tmp) / f"w{w}"
-            summary = run_sweep(spec, d, workers=w, progress=False)
-            meta = json.loads((d / "meta.json").read_text())
-            out[f"workers_{w}_designs_per_s"] = summary.designs_per_s
-            out[f"workers_{w}_designs_per_s_compute"] = meta["designs_per_s_compute"]
-            out[f"workers_{w}_seconds_startup_merge"] = (meta["seconds_startup"]
-                                                         + meta["seconds_merge"])
-            tables.append(pq.read_table(d / "results.parquet"))
-        out["speedup_2_vs_1_workers"] = (out["workers_2_designs_per_s"]
-                                         / out["workers_1_designs_per_s"])
-        # the evaluation's scaling: the compute phase (cluster start and the
-        # final merge are fixed costs of either run)
-        out["speedup_2_vs_1_workers_compute"] = (out["workers_2_designs_per_s_compute"]
-                                                 / out["workers_1_designs_per_s_compute"])
-        out["tables_identical"] = bool(tables[0].equals(tables[1]))
+        machine = []
+        for r in range(rounds):
+            machine.append(machine_scaling())
+            tables = []
+            for w in (1, 2):
+                d = Path(tmp) / f"w{w}-{r}"
+                summary = run_sweep(spec, d, workers=w, progress=False)
+                meta = json.loads((d / "meta.json").read_text())
+                runs[w].append({"designs_per_s": summary.designs_per_s,
+                                "designs_per_s_compute": meta["designs_per_s_compute"],
+                                "seconds_startup_merge": meta["seconds_startup"]
+                                + meta["seconds_merge"]})
+                tables.append(pq.read_table(d / "results.parquet"))
+            identical &= bool(tables[0].equals(tables[1]))
+    out = {}
+    for w in (1, 2):
+        out[f"workers_{w}_designs_per_s"] = max(x["designs_per_s"] for x in runs[w])
+        out[f"workers_{w}_designs_per_s_compute"] = max(x["designs_per_s_compute"]
+                                                       for x in runs[w])
+        out[f"workers_{w}_seconds_startup_merge"] = min(x["seconds_startup_merge"]
+                                                       for x in runs[w])
+        out[f"workers_{w}_rounds"] = runs[w]
+    out["speedup_2_vs_1_workers"] = (out["workers_2_designs_per_s"]
+                                     / out["workers_1_designs_per_s"])
+    # the evaluation's scaling: the compute phase (cluster start and the
+    # final merge are fixed costs of either run)
+    out["speedup_2_vs_1_workers_compute"] = (out["workers_2_designs_per_s_compute"]
+                                             / out["workers_1_designs_per_s_compute"])
+    out["speedup_2_vs_1_workers_per_round"] = [
+        b["designs_per_s"] / a["designs_per_s"] for a, b in zip(runs[1], runs[2])]
+    out["speedup_2_vs_1_workers_compute_per_round"] = [
+        b["designs_per_s_compute"] / a["designs_per_s_compute"]
+        for a, b in zip(runs[1], runs[2])]
+    # baseline, same run: what two processes of pure CPU work got just before
+    out["machine_2_vs_1_process_per_round"] = machine
+    out["tables_identical"] = identical
     out["designs"] = n_designs
     out["max_worker_rss_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     out["speedup_goal"] = 1.7

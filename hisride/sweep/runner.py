@@ -97,6 +97,17 @@ _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
 #: dynamic mmap threshold, so that every temporary array above 128 kB is a fresh
 #: mmap that page-faults: the batched evaluator ran 4x slower (measured).
 _MALLOC_VARS = ("MALLOC_TRIM_THRESHOLD_",)
+#: Dask's housekeeping on the embedded cluster (no dashboard to feed): the
+#: workers' statistical profiler (a stack sample every 10 ms), the event-loop
+#: tick (20 ms), the system monitor (0.5 s) and the nannies' memory checks
+#: (0.1 s).  At their defaults an idle two-worker cluster burns 4.7 % of a core
+#: in the client and 3.7 % in each worker, taken from the evaluation when the
+#: workers fill the cores; with these 0.8 % and 0.3 % (measured).  The memory
+#: limit is still enforced, once a second.
+_QUIET = {"distributed.worker.profile.enabled": False,
+          "distributed.admin.tick.interval": "1s",
+          "distributed.admin.system-monitor.interval": "5s",
+          "distributed.worker.memory.monitor-interval": "1s"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -195,6 +206,13 @@ def table_schema(spec: SweepSpec):
         {"version": __version__, "spec_digest": spec_digest(spec)}).encode()})
 
 
+#: Parquet options of the parts and the table: dictionary encoding for the
+#: error strings only (on continuous floats pyarrow builds a dictionary, finds
+#: it useless and falls back: 40 % of the write and 80 % of the read of a
+#: 2^20-row table, measured).
+_PARQUET = {"use_dictionary": ["error"]}
+
+
 def _arrow_table(spec: SweepSpec, start: int, values: np.ndarray, res):
     import pyarrow as pa
     n = len(values)
@@ -229,11 +247,13 @@ def _one_thread():
         yield
 
 
-def _run_chunk(spec: SweepSpec, k: int, size: int, evaluator):
+def _run_chunk(spec: SweepSpec, k: int, size: int, evaluator, out: str | None = None):
     """The task: chunk ``k``'s designs generated here, evaluated, and encoded as
-    the bytes of its Parquet part, with its row count.  The encoding runs on
-    the worker so that the client, which shares the machine with the workers
-    on an embedded cluster, only writes bytes."""
+    its Parquet part; returns (k, rows, the part's bytes).  With ``out`` (the
+    embedded cluster, whose workers share the client's file system) the worker
+    writes the part into ``out`` itself, atomically and durably as the client
+    would, and returns no bytes: the client, which shares the cores with the
+    workers, then neither receives nor writes them."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     start = k * size
@@ -243,8 +263,11 @@ def _run_chunk(spec: SweepSpec, k: int, size: int, evaluator):
         res = evaluator(spec.base(), spec.paths, values, spec.speeds, spec.outputs,
                         spec.band_hz, spec.road)
     table = _arrow_table(spec, start, values, res)
+    if out is not None:
+        _atomic(_part(Path(out), k), lambda tmp: pq.write_table(table, tmp, **_PARQUET))
+        return k, table.num_rows, None
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink)
+    pq.write_table(table, sink, **_PARQUET)
     return k, table.num_rows, sink.getvalue().to_pybytes()
 
 
@@ -561,7 +584,7 @@ def dask_client(workers=None, scheduler=None):
     # and an earlier cluster of this process left its MALLOC_TRIM_THRESHOLD_ there.
     saved = {k: os.environ.pop(k) for k in _MALLOC_VARS if k in os.environ}
     try:
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": env, **_QUIET}):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)
             try:
@@ -623,9 +646,10 @@ def _progress(total, initial, enabled):
                 mininterval=0.5, dynamic_ncols=True)
 
 
-def _compute(client, threads, spec, d, todo, size, evaluator, bar) -> int:
-    """Run the chunks ``todo`` (at most a few per worker in flight), writing each
-    part as it arrives; returns the designs computed."""
+def _compute(client, threads, spec, d, todo, size, evaluator, bar, local: bool) -> int:
+    """Run the chunks ``todo`` (at most a few per worker in flight), each part
+    written as it arrives (by the worker itself on a ``local`` cluster);
+    returns the designs computed."""
     from dask.distributed import as_completed
     pending = iter(todo)
     window = max(4, 2 * threads)
@@ -633,7 +657,8 @@ def _compute(client, threads, spec, d, todo, size, evaluator, bar) -> int:
     where = {}
 
     def submit(k):
-        fut = client.submit(_run_chunk, spec, k, size, evaluator, retries=2, pure=False,
+        fut = client.submit(_run_chunk, spec, k, size, evaluator, str(d) if local else None,
+                            retries=2, pure=False,
                             key=f"hisride-sweep-chunk-{k}-{os.urandom(4).hex()}")
         where[fut.key] = k
         ac.add(fut)
@@ -654,7 +679,8 @@ def _compute(client, threads, spec, d, todo, size, evaluator, bar) -> int:
                              f"{type(err).__name__}: {' '.join(str(err).split())}; the chunks "
                              "written are kept, rerun with --resume") from None
         fut.release()
-        _atomic(_part(d, got), lambda tmp, b=part: Path(tmp).write_bytes(b))
+        if part is not None:
+            _atomic(_part(d, got), lambda tmp, b=part: Path(tmp).write_bytes(b))
         computed += rows
         bar.update(rows)
         del part
@@ -673,7 +699,7 @@ def _merge(d: Path, spec: SweepSpec, n_chunks: int) -> int:
 
     def write(tmp):
         nonlocal failed
-        with pq.ParquetWriter(tmp, schema) as w:
+        with pq.ParquetWriter(tmp, schema, **_PARQUET) as w:
             for k in range(n_chunks):
                 t = pq.read_table(_part(d, k), schema=schema)
                 failed += t.num_rows - t.column("error").null_count
@@ -818,7 +844,8 @@ def _run_locked(spec, d, shown, workers, scheduler, resume, evaluator, name, dig
             if todo:
                 with _progress(n, initial, progress) as bar:
                     t_compute = time.perf_counter()
-                    computed = _compute(client, threads, spec, d, todo, size, evaluator, bar)
+                    computed = _compute(client, threads, spec, d, todo, size, evaluator, bar,
+                                        local=scheduler is None)
         t_merge = time.perf_counter()
         failed = _merge(d, spec, n_chunks)
         t_end = time.perf_counter()
