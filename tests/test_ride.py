@@ -503,3 +503,27 @@ def test_road_filter_psd_takes_a_scalar():
     grid = f_in.psd(np.array([0.1, 0.2]))
     assert np.ndim(f_in.psd(0.1)) == 0
     assert float(f_in.psd(0.1)) == pytest.approx(grid[0], rel=1e-15)
+
+
+def test_weighted_vehicle_is_joined_once_per_model_and_fresh_each_call(car):
+    """weighted_vehicle caches the join by the model's values: two calls give
+    equal systems that are distinct objects, a model changed in place (same
+    object) gets its own join, and the weighted outputs are the model's
+    accelerations through Wk / We (its FRF times the weighting)."""
+    from hisride.iso2631 import weighting
+    from hisride.ride import weighted_vehicle
+    from hisride.statespace import freqresp
+    sys = hisride.lti(car)
+    a1, a2 = weighted_vehicle(car, sys), weighted_vehicle(car, sys)
+    assert a1 is not a2
+    for m in ("A", "B", "C", "D"):
+        np.testing.assert_array_equal(getattr(a1, m), getattr(a2, m))
+    w = 2 * np.pi * np.array([0.5, 2.0, 8.0])
+    ga, gs = freqresp(a1, w), freqresp(sys, w)
+    i_w, i_s = a1.output_labels.index("bounce_acc_wk"), sys.output_labels.index("bounce_acc")
+    wk = np.array([complex(weighting("Wk")(1j * x)) for x in w])
+    np.testing.assert_allclose(ga[:, i_w, :], gs[:, i_s, :] * wk[:, None], rtol=1e-9)
+    changed = sys.copy()
+    changed.A[...] = np.asarray(sys.A) * 1.01     # in place: the same labels, other values
+    b = weighted_vehicle(car, changed)
+    assert not np.allclose(np.asarray(b.A), np.asarray(a1.A))
