@@ -260,6 +260,15 @@ def _resolvent(omega: np.ndarray, lam: np.ndarray) -> np.ndarray:
     return out
 
 
+def _inv_or_inf(v: np.ndarray) -> np.ndarray:
+    """V^-1, or inf everywhere for a singular V (no eigenbasis: the caller then
+    reads an infinite condition number)."""
+    try:
+        return np.linalg.inv(v)
+    except np.linalg.LinAlgError:
+        return np.full_like(v, np.inf)
+
+
 def _frf(a, b, c, d, omega) -> np.ndarray:
     """C (j omega I - A)^-1 B + D, shape (n_omega, p, m): eigen-decomposition,
     one linear solve per frequency when the eigenvectors are ill conditioned."""
@@ -267,8 +276,10 @@ def _frf(a, b, c, d, omega) -> np.ndarray:
     if n == 0:
         return np.broadcast_to(d.astype(complex), (omega.size,) + d.shape).copy()
     lam, vec = np.linalg.eig(a)
-    if np.linalg.cond(vec) < 1e8:
-        cv, wb = c @ vec, np.linalg.solve(vec, b)
+    inv = _inv_or_inf(vec)
+    # 1-norm condition number (an SVD per call costs more than the rest here)
+    if np.abs(vec).sum(axis=0).max() * np.abs(inv).sum(axis=0).max() < 1e8:
+        cv, wb = c @ vec, inv @ b
         res = _resolvent(omega, lam)
         p, m = c.shape[0], b.shape[1]
         weights = (cv[:, :, None] * wb[None, :, :]).transpose(1, 0, 2).reshape(n, p * m)
@@ -424,7 +435,10 @@ class _Reference:
             if d1_i is not None:
                 d1[i], b1[i, :r] = d1_i, b[:, self.cols[2:]]
         lam, vec = np.linalg.eig(aa)
-        inv = np.linalg.inv(vec)
+        try:
+            inv = np.linalg.inv(vec)
+        except np.linalg.LinAlgError:   # one is defective: it is judged alone
+            inv = np.stack([_inv_or_inf(x) for x in vec])
         alone = (np.abs(vec).sum(axis=1).max(axis=1)
                  * np.abs(inv).sum(axis=1).max(axis=1)) >= 1e8
         fast = np.abs(lam) > limit
@@ -456,13 +470,15 @@ class _Reference:
         ``medium``: every :data:`_MEDIUM_STEP`-th (no roll-off).  A subset of the
         grid with the whole grid's normaliser: its errors never exceed the full
         judge's, so a candidate it fails, the full judge fails."""
-        grid, exact = self.coarse if coarse else self.medium if medium else \
-            (self.grid, self.exact)
-        g = self._responses(a, b, c, d, grid)
-        mag, phase = entry_errors(g, exact, self.scale)   # the whole grid's normaliser
         if coarse or medium:
+            grid, exact = self.coarse if coarse else self.medium
+            g = self._responses(a, b, c, d, grid)
+            mag, phase = entry_errors(g, exact, self.scale)   # the whole grid's normaliser
             return mag, phase, np.zeros_like(mag)
-        above = np.max(np.abs(self._responses(a, b, c, d, self.above)), axis=0)
+        # the band and the roll-off span in one evaluation (one decomposition)
+        g = self._responses(a, b, c, d, np.concatenate([self.grid, self.above]))
+        mag, phase = entry_errors(g[:self.grid.size], self.exact, self.scale)
+        above = np.max(np.abs(g[self.grid.size:]), axis=0)
         cap = np.where(self.above_cap > 0, self.above_cap, 1.0)
         roll = np.where(self.above_cap > 0, above / cap, np.where(above > 0, np.inf, 0.0))
         return mag, phase, roll
