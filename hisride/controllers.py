@@ -193,15 +193,21 @@ class H2Weights:
     off), makes the optimal loop let the body ride most of the long waves:
     the static extension gain becomes a positive spring (+4.6 kN/m per
     strut in bounce) and the velocity gain a sky damper, at a slightly
-    smaller ride benefit.  Most, not all: the controller keeps a pole at
-    -5e-6 rad/s and the strut still follows the road's velocity towards DC
-    (travel ~ f xi), so 8 % of the exact travel and force mean squares lies
-    below 0.01 Hz (64 % with ``travel_quasistatic=0``, the old design).
-    Over 0.01-20 Hz the exact and the LTI evaluations agree within 0.6 % on
-    every key at 10-30 m/s; from 0 Hz the LTI route, whose road is fitted
-    down to 0.002 Hz, reads travel and force 3.4-4.9 % low (40 % for the old
-    design).  What removes the rest in a real car, a levelling loop or a
-    high-pass on the absolute-velocity measurements, is not modelled.
+    smaller ride benefit.
+
+    Why the velocity high-pass.  With a sensor that sees DC the optimum
+    still feeds back the absolute velocity at DC (a controller pole at
+    -5e-6 rad/s): on a steady grade the strut then sits off its mean (2 mm
+    after a minute and 7 mm after an hour on a 1 % grade at 20 m/s, still
+    drifting), the travel and force follow the road's velocity towards
+    0 Hz (PSD ~ f^-1/2), and 8 % of their exact mean square lies below
+    0.01 Hz (64 % with ``travel_quasistatic=0``), where the LTI route's road
+    (fitted down to 0.002 Hz) no longer reaches: it reads them 3.4-4.9 %
+    low.  Measuring the velocities through the 0.05 Hz high-pass (what an
+    integrated accelerometer gives anyway) costs 0.01 % of the H2 cost and
+    nothing of the ride benefit; the grade offset then decays (0.45 mm
+    after 15 minutes, none after an hour) and the exact and LTI evaluations
+    agree within 0.6 % on every key at 10-30 m/s.
 
     Attributes
     ----------
@@ -224,6 +230,12 @@ class H2Weights:
     noise_velocity : float
         sigma_v [m/s s^0.5] on each measured body velocity (6.3 mm/s over
         20 Hz at the default 1e-3).
+    velocity_highpass_hz : float
+        Corner w_h / 2 pi [Hz] of the first-order high-pass s / (s + w_h)
+        through which the absolute velocities are measured (an integrated,
+        AC-coupled accelerometer, as real ones are); >= 0, 0 for a sensor
+        that sees DC.  The controller returned includes it (it takes the
+        signals themselves).
     """
 
     bounce: float = 2.0
@@ -236,10 +248,12 @@ class H2Weights:
     noise_velocity: float = 1e-3
     travel_quasistatic: float = 3.0
     travel_corner_hz: float = 0.05
+    velocity_highpass_hz: float = 0.05
 
     def __post_init__(self):
         if _gain(self.travel_corner_hz, "H2Weights.travel_corner_hz", "Hz") == 0:
             raise ParameterError("H2Weights.travel_corner_hz", self.travel_corner_hz, "must be > 0")
+        _gain(self.velocity_highpass_hz, "H2Weights.velocity_highpass_hz", "Hz")
         for name in ("bounce", "roll", "tyre", "travel", "travel_quasistatic"):
             _gain(getattr(self, name), f"H2Weights.{name}", "-")
         for name in ("force", "force_ref", "noise_extension", "noise_velocity"):
@@ -298,6 +312,7 @@ class DesignPlant:
     measurements: tuple
     passive: dict
     speed: float
+    highpass_hz: float = 0.0
 
     def parts(self):
         """(A, B1, B2, C1, C2, D11, D12, D21, D22) of the partition."""
@@ -306,6 +321,22 @@ class DesignPlant:
         w, z = self.n_w, self.n_z
         return (a, b[:, :w], b[:, w:], c[:z], c[z:], d[:z, :w], d[:z, w:], d[z:, :w],
                 d[z:, w:])
+
+
+#: Measurable absolute velocities (what an AC-coupled sensor measures).
+_ABSOLUTE_VELOCITIES = ("ydot_bl", "ydot_br", "ydot", "thetadot", "ydot_wl", "ydot_wr")
+
+
+def _velocity_highpass(meas, hz: float):
+    """s / (s + w_h) on each absolute velocity among ``meas`` (outputs
+    ``<name>_ac``), w_h = 2 pi hz; None when there is none or hz = 0."""
+    names = [n for n in meas if n in _ABSOLUTE_VELOCITIES]
+    if hz <= 0 or not names:
+        return None
+    wh, k = 2 * np.pi * hz, len(names)
+    return control.ss(-wh * np.eye(k), np.eye(k), -wh * np.eye(k), np.eye(k), inputs=names,
+                      outputs=[f"{n}_ac" for n in names], states=[f"{n}_ac_x" for n in names],
+                      name="velocity_highpass")
 
 
 def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights = H2Weights(),
@@ -324,8 +355,12 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
     weights : H2Weights
     sys : control.StateSpace, optional
         The design model: the car with actuator inputs, signals as
-        ``hisride.lti(v, actuators=True)`` (the default; a reduced model with
-        the same signals works too).
+        ``hisride.lti(v, actuators=True)`` (the default).  Not a reduced
+        model: its residualised modes leave a feedthrough from u to the
+        measured signals (~1e-5 of their band response), which the H2
+        problem's form refuses, and with it dropped both Riccati routes fail
+        on the canonical car; the reduced model is for evaluation and
+        sampled-data work (:func:`closed_loop_rms` with ``sys=``).
     measurements : sequence of str
         Measured signals (default :data:`DEFAULT_MEASUREMENTS`); they must have
         no feedthrough from u (extensions, velocities).
@@ -369,10 +404,14 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
                                               "deflection_right", "y_wl", "y_wr", "y", "theta")
              else weights.noise_velocity for n in meas]
     n_y = len(meas)
+    hp = _velocity_highpass(meas, weights.velocity_highpass_hz)
+    if hp is not None:
+        blocks.append(hp)
+    sensed = [f"{m}_ac" if hp is not None and m in hp.input_labels else m for m in meas]
     sensors = control.ss(np.zeros((0, 0)), np.zeros((0, 2 * n_y)), np.zeros((n_y, 0)),
                          np.hstack([np.eye(n_y), np.diag(noise)]),
-                         inputs=meas + [f"n_{m}" for m in meas], outputs=[f"m_{m}" for m in meas],
-                         name="sensors")
+                         inputs=sensed + [f"n_{m}" for m in meas],
+                         outputs=[f"m_{m}" for m in meas], name="sensors")
     w_names = ["w_in", "w_anti"] + [f"n_{m}" for m in meas]
     inputs = w_names + list(ACTUATOR_INPUTS)
     outputs = z_names + [f"m_{m}" for m in meas]
@@ -382,13 +421,16 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
     a, b, c, d = (np.asarray(m) for m in (g.A, g.B, g.C, g.D))
     if np.max(np.abs(d[len(z_names):, len(w_names):])) > 0:
         raise ParameterError("measurements", meas, "must have no feedthrough from u_l, u_r "
-                             "(use extensions or velocities, not accelerations)")
+                             "(use extensions or velocities, not accelerations; a reduced "
+                             "model's residualised modes leave some: design on the full "
+                             "model)")
     pw = linalg.solve_continuous_lyapunov(a, -b[:, :2] @ b[:, :2].T)
     t = np.sqrt(np.maximum(np.diag(pw), 1e-30 * np.max(np.diag(pw))))
     scaled = control.ss(a * (t[None, :] / t[:, None]), b / t[:, None], c * t[None, :], d,
                         inputs=inputs, outputs=outputs, states=list(g.state_labels),
                         name=g.name)
-    return DesignPlant(scaled, len(w_names), len(z_names), n_y, 2, tuple(meas), passive, speed)
+    return DesignPlant(scaled, len(w_names), len(z_names), n_y, 2, tuple(meas), passive, speed,
+                       float(weights.velocity_highpass_hz) if hp is not None else 0.0)
 
 
 #: Spatial band of the shaping filters of the H2 closed-loop evaluation
@@ -398,9 +440,9 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
 #: follow the road's velocity at low frequency (PSD ~ f^-0.5 on the paper's
 #: road, integrable but slow to die out): the passive car's fit, down to
 #: 0.03 Hz (:func:`hisride.road.fit_band_for`), misses 1-2 % of their RMS,
-#: this one about 0.7 % on the canonical car with skyhook (and 3-5 % of the
-#: H2 design's, whose travel follows the road's velocity further down; see
-#: :class:`H2Weights`).  The band does not
+#: this one about 0.7 % on the canonical car with skyhook (and 3-5 % of an
+#: H2 design whose velocity sensors see DC, whose travel follows the road's
+#: velocity further down; see :class:`H2Weights`).  The band does not
 #: depend on the speed, so one fit serves every speed (it is cached).
 EVAL_FIT_BAND = (1e-4, 10.0)
 
@@ -558,8 +600,16 @@ def h2_design(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights = 
     p = linalg.solve_continuous_lyapunov(acl, -bcl @ bcl.T)
     cost = float(np.trace(ccl @ p @ ccl.T))
     meas = list(plant.measurements)
-    controller = control.ss(ak, bk, ck, dk, inputs=meas, outputs=list(ACTUATOR_INPUTS),
+    hp = _velocity_highpass(meas, plant.highpass_hz)
+    sensed = [f"{m}_ac" if hp is not None and m in hp.input_labels else m for m in meas]
+    controller = control.ss(ak, bk, ck, dk, inputs=sensed, outputs=list(ACTUATOR_INPUTS),
                             states=[f"k{i}" for i in range(ak.shape[0])], name=method)
+    if hp is not None:      # the sensors' high-pass is part of the law: it takes the signals
+        ic = control.interconnect([hp, controller], inplist=meas, outlist=list(ACTUATOR_INPUTS),
+                                  check_unused=False)
+        controller = control.ss(ic.A, ic.B, ic.C, ic.D, inputs=meas,
+                                outputs=list(ACTUATOR_INPUTS), states=list(ic.state_labels),
+                                name=method)
     car = lti(v, actuators=True) if sys is None else sys
     poles = control.poles(closed_loop(v, controller, sys=car))
     if np.max(poles.real) >= 0:
@@ -608,9 +658,19 @@ def closed_loop(v: Vehicle, controller: control.StateSpace, sys: control.StateSp
         plant = weighted_vehicle(v, plant, inputs=plant.input_labels,
                                  outputs=list(plant.output_labels) + list(WEIGHTED))
     outs = outs + list(ACTUATOR_INPUTS) + ["edot_l", "edot_r"]
-    return control.interconnect([plant, k], inplist=list(ROAD_INPUTS), outlist=outs,
-                                inputs=list(ROAD_INPUTS), outputs=outs,
-                                name=safe_name(f"cl_{v.name}_{k.name}"), check_unused=False)
+    try:
+        return control.interconnect([plant, k], inplist=list(ROAD_INPUTS), outlist=outs,
+                                    inputs=list(ROAD_INPUTS), outputs=outs,
+                                    name=safe_name(f"cl_{v.name}_{k.name}"),
+                                    check_unused=False)
+    except RuntimeError as err:
+        if "algebraic loop" not in str(err):
+            raise
+        raise ModelError(f"controller {k.name!r} with feedthrough (D != 0) and the model "
+                         f"{plant.name!r}, which has feedthrough from u_l, u_r to the signals "
+                         "it measures, form an algebraic loop (a reduced model's residualised "
+                         "modes leave some): use the full model, lti(car, actuators=True)") \
+            from None
 
 
 @dataclass(frozen=True)
@@ -994,6 +1054,14 @@ def simulate_clipped(v: Vehicle, design: ActiveDesign, road: Road, speed: float,
     outs = list(RMS_KEYS) + ["edot_l", "edot_r"] + meas
     car = weighted_vehicle(v, plant, inputs=list(ROAD_INPUTS) + list(ACTUATOR_INPUTS),
                            outputs=outs)
+    hp = _velocity_highpass(meas, design.plant.highpass_hz)
+    if hp is not None:      # the observer reads what the design's sensors give
+        sensed = [f"{m}_ac" if m in hp.input_labels else m for m in meas]
+        outs = list(RMS_KEYS) + ["edot_l", "edot_r"] + sensed
+        ins = list(ROAD_INPUTS) + list(ACTUATOR_INPUTS)
+        ic = control.interconnect([car, hp], inplist=ins, outlist=outs, check_unused=False)
+        car = control.ss(ic.A, ic.B, ic.C, ic.D, inputs=ins, outputs=outs)
+        meas = sensed
     a, _, b2, _, c2, _, _, _, _ = design.plant.parts()
     kx, ell = design.state_gain, design.observer_gain
     ap, bp, cp, dp = (np.asarray(m) for m in (car.A, car.B, car.C, car.D))

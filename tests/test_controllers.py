@@ -91,38 +91,73 @@ def test_h2_design_meets_ride_targets_on_the_exact_model(car, road, plant, desig
 
 
 def test_h2_design_exact_vs_lti_every_key(car, road, plant, designs):
-    """Over a band the evaluation's road filter covers (0.01-20 Hz; the fit
-    reaches 2e-3 Hz at 20 m/s) the exact and LTI evaluations agree within 2 %
-    on every key, power included (~9 W, of the order of RMS(u) RMS(edot), so a
-    relative tolerance is meaningful).  From 0 Hz the ride signals and the
-    power still do; the design's strut travel and force follow the road's
-    velocity towards DC (a controller pole at 5e-6 rad/s), so part of their
-    exact mean square lies far below the fit band, where the rational road is
-    flat: the LTI route falls short by no more than what the exact loop holds
-    below 0.01 Hz (plus 2 %)."""
-    slow = ("deflection_left", "deflection_right", "force_left", "force_right")
+    # the velocities measured through the 0.05 Hz high-pass: nothing follows
+    # the road's velocity towards DC, so the road below the LTI route's fit
+    # band carries nothing and every key agrees, power included (~9 W, of the
+    # order of RMS(u) RMS(edot), so a relative tolerance is meaningful)
     for m in ("h2syn", "lqg"):
         k = designs[m].controller
-        ex, lt = (hc.closed_loop_rms(car, k, road, [SPEED], band_hz=(0.01, 20.0), method=meth,
-                                     sys=plant).values[SPEED] for meth in ("quadrature", "h2"))
+        ex = hc.closed_loop_rms(car, k, road, [SPEED], sys=plant).values[SPEED]
+        lt = hc.closed_loop_rms(car, k, road, [SPEED], method="h2", sys=plant).values[SPEED]
         for key in RMS_KEYS + hc.ACTUATOR_KEYS:
             assert lt[key] == pytest.approx(ex[key], rel=0.02), (m, key)
-        ex0, lt0 = (hc.closed_loop_rms(car, k, road, [SPEED], method=meth,
-                                       sys=plant).values[SPEED] for meth in ("quadrature", "h2"))
-        for key in RMS_KEYS + hc.ACTUATOR_KEYS:
-            if key not in slow:
-                assert lt0[key] == pytest.approx(ex0[key], rel=0.02), (m, key)
-        for key in slow:
-            below = ex0[key] ** 2 - ex[key] ** 2          # exact content below 0.01 Hz
-            assert below > 0.05 * ex0[key] ** 2, (m, key)
-            assert lt0[key] < ex0[key]
-            assert ex0[key] ** 2 - lt0[key] ** 2 <= below + 0.02 * ex0[key] ** 2, (m, key)
-        assert ex0["power_left"] > 1.0
+        assert ex["power_left"] > 1.0
 
 
-def test_closed_loop_quadrature_resolves_the_quasi_static_travel(car, road, plant, designs):
-    """The H2 design's travel and force PSDs grow like f^-1/2 towards 0 Hz
-    (the strut follows the road's velocity): the adaptive quadrature (first
+@pytest.fixture(scope="module")
+def dc_design(car, road, plant):
+    """The design with velocity sensors that see DC (no high-pass)."""
+    w = hc.H2Weights(velocity_highpass_hz=0.0)
+    return hc.h2_design(car, road, SPEED, w, method="lqg", sys=plant).controller
+
+
+def test_dc_velocity_design_travel_lies_below_the_fit_band(car, road, plant, dc_design):
+    """Velocity sensors that see DC: the strut follows the road's velocity
+    towards DC, so part of the exact travel and force mean square lies far
+    below the LTI route's fit band (where its rational road is flat).  Over
+    0.01-20 Hz every key agrees within 2 %; from 0 Hz the ride signals and
+    the power do, and the LTI route falls short on travel and force by no
+    more than what the exact loop holds below 0.01 Hz (plus 2 %)."""
+    slow = ("deflection_left", "deflection_right", "force_left", "force_right")
+    ex, lt = (hc.closed_loop_rms(car, dc_design, road, [SPEED], band_hz=(0.01, 20.0),
+                                 method=meth, sys=plant).values[SPEED]
+              for meth in ("quadrature", "h2"))
+    for key in RMS_KEYS + hc.ACTUATOR_KEYS:
+        assert lt[key] == pytest.approx(ex[key], rel=0.02), key
+    ex0, lt0 = (hc.closed_loop_rms(car, dc_design, road, [SPEED], method=meth,
+                                   sys=plant).values[SPEED] for meth in ("quadrature", "h2"))
+    for key in RMS_KEYS + hc.ACTUATOR_KEYS:
+        if key not in slow:
+            assert lt0[key] == pytest.approx(ex0[key], rel=0.02), key
+    for key in slow:
+        below = ex0[key] ** 2 - ex[key] ** 2          # exact content below 0.01 Hz
+        assert below > 0.05 * ex0[key] ** 2, key
+        assert lt0[key] < ex0[key]
+        assert ex0[key] ** 2 - lt0[key] ** 2 <= below + 0.02 * ex0[key] ** 2, key
+
+
+def test_velocity_highpass_levels_the_car_on_a_grade(car, road, plant, designs, dc_design):
+    """A steady 1 % grade at 20 m/s (both tracks rising at 0.2 m/s) on the LTI
+    closed loop: the DC-velocity design keeps the strut off its mean and
+    drifting (> 5 mm after an hour), the high-passed one levels it (< 0.2 mm
+    after an hour; the passive car: zero)."""
+    t = np.linspace(0.0, 3600.0, 3601)
+    u = np.zeros((4, t.size))
+    u[0] = u[1] = 0.2 * t
+    u[2] = u[3] = 0.2
+    offset = {}
+    for name, k in (("dc", dc_design), ("highpass", designs["lqg"].controller)):
+        cl = hc.closed_loop(car, k, sys=plant)
+        r = control.forced_response(cl, t, u)
+        e = np.asarray(r.outputs)[cl.output_labels.index("deflection_left")]
+        offset[name] = (abs(e[60]), abs(e[-1]))
+    assert offset["dc"][1] > 5e-3 and offset["dc"][1] > offset["dc"][0]
+    assert offset["highpass"][1] < 2e-4 < offset["highpass"][0]
+
+
+def test_closed_loop_quadrature_resolves_the_quasi_static_travel(car, road, plant, dc_design):
+    """The DC-velocity design's travel and force PSDs grow like f^-1/2 towards
+    0 Hz (the strut follows the road's velocity): the adaptive quadrature (first
     panel in f = f_s t^2, the loop's poles as panel edges, the speeds on shared
     nodes) against a 16,001-point Simpson rule in log f from 1e-14 Hz, the
     rest below taken as the f^-1/2 tail 2 f S(f).  1e-5: the log-grid rule's
@@ -130,7 +165,7 @@ def test_closed_loop_quadrature_resolves_the_quasi_static_travel(car, road, plan
     from scipy.integrate import simpson
     from hisride.road import spectral_matrix
     from hisride.vehicle import OUTPUTS
-    k = designs["lqg"].controller
+    k = dc_design
     got = hc.closed_loop_rms(car, k, road, [10.0, SPEED], sys=plant).values
     lf = np.linspace(math.log(1e-14), math.log(20.0), 16001)
     f = np.exp(lf)
@@ -168,18 +203,24 @@ def _bounce_spring(k):
     return k0[0, ie].sum(), k0
 
 
-def test_h2_design_has_no_absolute_position_action(designs):
-    # at DC the extensions see a restoring spring (u = K e pulls the strut
-    # together in bounce) and the velocities a finite sky damper
+def test_h2_design_has_no_absolute_position_action(designs, dc_design):
+    # through the high-pass the velocities have no DC gain at all, and the
+    # extensions a finite spring, softer than the passive 16.6 kN/m per strut
     spring, k0 = _bounce_spring(designs["lqg"].controller)
+    ie = [list(designs["lqg"].controller.input_labels).index(n) for n in ("e_l", "e_r")]
+    assert np.max(np.abs(np.delete(k0, ie, axis=1))) <= 1e-9 * np.max(np.abs(k0))
+    assert abs(spring) < 1.66e4
+    # with sensors that see DC: a restoring spring (u = K e pulls the strut
+    # together in bounce) and the velocities a finite sky damper
+    spring, k0 = _bounce_spring(dc_design)
     assert -2e4 < spring < 0
     assert np.all(np.isfinite(k0)) and np.max(np.abs(k0)) < 1e5
 
 
 @pytest.fixture(scope="module")
 def flat_travel_design(car, road, plant):
-    """The old design: the flat travel weight only."""
-    w = hc.H2Weights(travel_quasistatic=0.0)
+    """The old design: the flat travel weight only, velocity sensors that see DC."""
+    w = hc.H2Weights(travel_quasistatic=0.0, velocity_highpass_hz=0.0)
     return hc.h2_design(car, road, SPEED, w, method="lqg", sys=plant).controller
 
 
@@ -226,3 +267,24 @@ def test_errors(car, road):
         hc.closed_loop_rms(car, control.ss([], [], [], 2e5 * np.eye(2),
                                            inputs=["ydot_bl", "ydot_br"],
                                            outputs=["u_l", "u_r"]), road, [SPEED])
+
+
+def test_evaluation_on_the_reduced_model_agrees_with_the_exact_model(car, road, plant, designs):
+    """The H2 designs (no feedthrough) on the 18-state ride-band model
+    (lti(..., actuators=True, reduce=True)) by the LTI route against the exact
+    model by quadrature: every key within 2 % at 10-30 m/s (measured 0.67 %).
+    A static law and the reduced model's residual feedthrough form an
+    algebraic loop: refused with a ModelError saying so."""
+    from hisride.errors import ModelError
+    red = hisride.lti(car, actuators=True, reduce=True)
+    assert red.nstates < plant.nstates
+    speeds = [10.0, SPEED, 30.0]
+    k = designs["lqg"].controller
+    ex = hc.closed_loop_rms(car, k, road, speeds, sys=plant).values
+    lr = hc.closed_loop_rms(car, k, road, speeds, method="h2", sys=red).values
+    for s in speeds:
+        for key in RMS_KEYS + hc.ACTUATOR_KEYS:
+            floor = 1.0 if key.startswith("power") else 0.0
+            assert abs(lr[s][key] - ex[s][key]) <= 0.02 * max(abs(ex[s][key]), floor), (s, key)
+    with pytest.raises(ModelError, match="algebraic loop"):
+        hc.closed_loop_rms(car, hc.skyhook(2000.0), road, [SPEED], method="h2", sys=red)
