@@ -169,7 +169,7 @@ def test_closed_loop_quadrature_resolves_the_quasi_static_travel(car, road, plan
     got = hc.closed_loop_rms(car, k, road, [10.0, SPEED], sys=plant).values
     lf = np.linspace(math.log(1e-14), math.log(20.0), 16001)
     f = np.exp(lf)
-    h, u, _ = hc._exact_response(car, k, f)
+    h, u, _ = hc.evaluation._exact_response(car, k, f)
     for speed in (10.0, SPEED):
         sx = spectral_matrix(road, f, speed, car.body.track_width)
         for key, x, i in (("deflection_left", h, OUTPUTS.index("deflection_left")),
@@ -188,8 +188,8 @@ def test_lti_evaluation_by_modes_equals_the_band_gramian(car, road, plant, desig
         from hisride.car.h2 import ModalPlant
         modal = ModalPlant(cl)
         for speed in (SPEED, 30.0):
-            gram = hc._h2(cl, road, car, speed, (0.0, 20.0))
-            fast = hc._h2_modal(modal, road, car, speed, (0.0, 20.0))
+            gram = hc.evaluation._h2(cl, road, car, speed, (0.0, 20.0))
+            fast = hc.evaluation._h2_modal(modal, road, car, speed, (0.0, 20.0))
             for key, value in gram.items():
                 floor = 1.0 if key.startswith("power") else 0.0
                 assert abs(fast[key] - value) <= 1e-6 * max(abs(value), floor), (k.name, key)
