@@ -251,12 +251,13 @@ def test_batched_screen_equals_each_candidate_judged_alone(index):
     and judged alone on the same coarse points must read the same excess
     (1e-9: two algebraically equal evaluations, rounding only), and an
     unstable one must read inf."""
-    from hisride import reduce as red
+    from hisride.reduce import construct as red
+    from hisride.reduce import judge
     car = CARS[index]
     full = hisride.lti(car)
     a, b, c, d = (np.asarray(x, dtype=float) for x in (full.A, full.B, full.C, full.D))
-    ref = red._Reference(car, (full.input_labels, full.output_labels), (a, b, c, d),
-                         BAND, 2001)
+    ref = judge._Reference(car, (full.input_labels, full.output_labels), (a, b, c, d),
+                           BAND, 2001)
     a1, b1, c1, d1, _ = red.fast_split(a, b, c, d, LIMIT)
     ab, bb, cb, _ = red._balance(a1, b1, c1, *red._scales(a1, b1, c1, d1, BAND))
     cands = [red._spa(ab, bb, cb, d1, r) for r in range(ab.shape[0] + 1)]
@@ -269,7 +270,7 @@ def test_batched_screen_equals_each_candidate_judged_alone(index):
         if np.any(lam.real >= 0):
             assert got == np.inf
             continue
-        alone = red._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0)
+        alone = judge._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0)
         assert got == pytest.approx(alone, rel=1e-9)
     if index == 0:
         assert n_split >= 2      # the canonical car's search has candidates with fast poles
@@ -288,4 +289,4 @@ def test_batched_screen_equals_each_candidate_judged_alone(index):
         split = red.fast_split(*cand, LIMIT)
         assert split[4] == 1
         assert got == pytest.approx(
-            red._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0), rel=1e-9)
+            judge._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0), rel=1e-9)

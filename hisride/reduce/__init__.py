@@ -1,5 +1,10 @@
 """A small, well-conditioned ride-band model of the LTI car, for design.
 
+Rooms: :mod:`.construct` (steps 1 and 2 below: the fast modes residualised,
+the balanced realisation and its singular perturbation approximations),
+:mod:`.judge` (step 3: the reference FRFs, the batched screen and the judge)
+and here the search and the public API.
+
 :func:`hisride.lti` is accurate but stiff: on the canonical car 34 states,
 real poles down to -1.07e5 rad/s (the chamber compressibility behind the
 valves), cond(A) ~ 1.4e7, and fluid-column modes at 220-250 Hz.  A model
@@ -80,46 +85,23 @@ the screen is split, judged on every fourth point, then on the whole grid.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import control
 import numpy as np
-import scipy.linalg as sla
 
-from .accuracy import MAG_BOUND, PHASE_BOUND_DEG, entry_errors, exact_reference
-from .errors import ModelError, ParameterError
-from .mechanics import DOFS
-from .params import Vehicle
-from .statespace import ROAD_INPUTS
-from .vehicle import OUTPUTS, check_band, frf as exact_frf, outputs_from_frf
+from ..accuracy import MAG_BOUND, PHASE_BOUND_DEG
+from ..errors import ModelError, ParameterError
+from ..params import Vehicle
+from ..vehicle import check_band
+from .construct import _balance, _scales, fast_split
+from .judge import _SCREEN_SLACK, ROLLOFF_FACTOR, ROLLOFF_SPAN, _excess, _Reference, _screened
 
 __all__ = ["FAST_FACTOR", "ROLLOFF_FACTOR", "ROLLOFF_SPAN", "Reduction", "reduce", "reduction",
            "reduce_for", "fast_split"]
 
 #: Default fast-pole limit, in multiples of the upper band edge [rad/s per rad/s].
 FAST_FACTOR = 20.0
-#: Above-band magnitude allowance over the reference's largest value [-].
-ROLLOFF_FACTOR = 1.1
-#: The roll-off check spans f_hi .. ROLLOFF_SPAN * f_hi [-].
-ROLLOFF_SPAN = 5.0
-_ROLLOFF_POINTS = 401
-#: Hankel singular values below this fraction of the largest are the
-#: non-minimal part (dropped outright: it does not reach the outputs).
-_HSV_RTOL = 1e-10
-#: Grid points for the input/output scaling of step 2.
-_SCALE_POINTS = 201
-#: Candidates are screened on every 20th point of the band grid (without
-#: the roll-off check), then on every _MEDIUM_STEP-th, with the whole grid's
-#: normalisers: a subset's errors never exceed the grid's, so a candidate
-#: above the bound there is above it on the grid and its full judge is
-#: skipped.  One up to _SCREEN_SLACK outside on the coarse points is kept
-#: (not judged) for the "best of all" when no order passes.
-_SCREEN_STEP = 20
-_SCREEN_SLACK = 1.5
-_MEDIUM_STEP = 4
-# Orders screened together (one batched eigen-decomposition).
-_SCREEN_BATCH = 6
 
 
 @dataclass(frozen=True)
@@ -200,319 +182,8 @@ def _band(band_hz) -> tuple[float, float]:
     return check_band(band_hz, finite="(the band the reduced model is accurate over)")
 
 
-# ----------------------------------------------------------- step 1: modes
-
-def fast_split(a, b, c, d, limit: float):
-    """Residualise the modes with |lambda| > ``limit`` (step 1 of the module docstring).
-
-    Parameters
-    ----------
-    a, b, c, d : ndarray
-        A continuous-time realisation.
-    limit : float
-        omega_max [rad/s].
-
-    Returns
-    -------
-    a_s, b_s, c_s, d_s : ndarray
-        The slow part, its feedthrough including the fast part's static gain
-        -C_f A_f^-1 B_f: the same G(0).
-    n_fast : int
-        Modes residualised.
-
-    Raises
-    ------
-    ModelError
-        If a fast mode is singular (a pole at 0 cannot be fast) or the two
-        subspaces cannot be separated (a pole on the limit, to round-off).
-    """
-    n = a.shape[0]
-    lam = np.linalg.eigvals(a) if n else np.zeros(0)
-    if not np.any(np.abs(lam) > limit):
-        return a, b, c, d, 0
-    t, u, k = sla.schur(a, output="real", sort=lambda re, im: np.hypot(re, im) <= limit)
-    t11, t12, t22 = t[:k, :k], t[:k, k:], t[k:, k:]
-    if k:   # T11 X - X T22 = -T12 on the quasi-triangular blocks as they are (LAPACK trsyl)
-        x, scale, info = sla.lapack.dtrsyl(t11, t22, -t12, isgn=-1)
-        x = x / scale if info == 0 and scale > 0 else np.full_like(t12, np.nan)
-    else:
-        x = np.zeros((0, n - k))
-    if not np.all(np.isfinite(x)):
-        raise ModelError(f"the modes within {limit:.4g} rad/s cannot be separated from "
-                         "the faster ones (a pole on the limit)")
-    bt, ct = u.T @ b, c @ u
-    b1, b2 = bt[:k] - x @ bt[k:], bt[k:]
-    c1, c2 = ct[:, :k], ct[:, :k] @ x + ct[:, k:]
-    d1 = d - c2 @ np.linalg.solve(t22, b2)
-    return t11, b1, c1, d1, n - k
-
-
-# ------------------------------------------------------ step 2: balancing
-
-def _resolvent(omega: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """1 / (j omega - lambda) for every frequency (axis -2) and pole (axis -1),
-    in real arithmetic: numpy's complex division is several times slower."""
-    x = -lam.real[..., None, :]
-    y = omega[:, None] - lam.imag[..., None, :]
-    den = x * x + y * y
-    out = np.empty(den.shape, dtype=complex)
-    out.real, out.imag = x / den, -y / den
-    return out
-
-
-def _inv_or_inf(v: np.ndarray) -> np.ndarray:
-    """V^-1, or inf everywhere for a singular V (no eigenbasis: the caller then
-    reads an infinite condition number)."""
-    try:
-        return np.linalg.inv(v)
-    except np.linalg.LinAlgError:
-        return np.full_like(v, np.inf)
-
-
-def _frf(a, b, c, d, omega) -> np.ndarray:
-    """C (j omega I - A)^-1 B + D, shape (n_omega, p, m): eigen-decomposition,
-    one linear solve per frequency when the eigenvectors are ill conditioned."""
-    n = a.shape[0]
-    if n == 0:
-        return np.broadcast_to(d.astype(complex), (omega.size,) + d.shape).copy()
-    lam, vec = np.linalg.eig(a)
-    inv = _inv_or_inf(vec)
-    # 1-norm condition number (an SVD per call costs more than the rest here)
-    if np.abs(vec).sum(axis=0).max() * np.abs(inv).sum(axis=0).max() < 1e8:
-        cv, wb = c @ vec, inv @ b
-        res = _resolvent(omega, lam)
-        p, m = c.shape[0], b.shape[1]
-        weights = (cv[:, :, None] * wb[None, :, :]).transpose(1, 0, 2).reshape(n, p * m)
-        g = (res @ weights).reshape(omega.size, p, m)
-    else:
-        eye = np.eye(n)
-        g = c @ np.linalg.solve(1j * omega[:, None, None] * eye - a,
-                                np.broadcast_to(b, (omega.size,) + b.shape))
-    g += d     # in place: a second large temporary costs more than the product here
-    return g
-
-
-def _psd_factor(p: np.ndarray) -> np.ndarray:
-    """F with F F^T = P for a symmetric positive semidefinite Gramian P."""
-    e, v = np.linalg.eigh((p + p.T) / 2)
-    return v * np.sqrt(np.clip(e, 0.0, None))
-
-
-def _scales(a, b, c, d, band: tuple):
-    """Input and output scalings: each input's largest response over the band
-    is 1, then each output's (the D part excluded: step 2 keeps it)."""
-    omega = 2 * np.pi * np.linspace(band[0], band[1], _SCALE_POINTS)
-    peak = np.max(np.abs(_frf(a, b, c, np.zeros_like(d), omega)), axis=0)   # (p, m)
-    col = peak.max(axis=0)
-    u = np.where(col > 0, 1.0 / np.where(col > 0, col, 1.0), 1.0)
-    row = (peak * u).max(axis=1)
-    y = np.where(row > 0, 1.0 / np.where(row > 0, row, 1.0), 1.0)
-    return u, y
-
-
-def _balance(a, b, c, u_scale, y_scale):
-    """Balanced realisation (square-root method) of the scaled (A, B, C).
-
-    Returns the balanced (A, B, C) in the *unscaled* input/output units and
-    the Hankel singular values of the scaled system; the non-minimal part
-    (sigma < :data:`_HSV_RTOL` sigma_1) is dropped.
-    """
-    bs, cs = b * u_scale, c * y_scale[:, None]
-    p = sla.solve_continuous_lyapunov(a, -bs @ bs.T)
-    q = sla.solve_continuous_lyapunov(a.T, -cs.T @ cs)
-    r, l = _psd_factor(p), _psd_factor(q)
-    uu, sv, vt = np.linalg.svd(l.T @ r)
-    if sv.size == 0 or sv[0] <= 0:
-        return a[:0, :0], b[:0], c[:, :0], sv[:0]
-    m = int(np.sum(sv > _HSV_RTOL * sv[0]))
-    s = sv[:m] ** -0.5
-    t = (r @ vt[:m].T) * s
-    w = (l @ uu[:, :m]) * s
-    return w.T @ a @ t, w.T @ b, c @ t, sv
-
-
-def _spa(ab, bb, cb, d, r: int):
-    """Singular perturbation approximation of order r of a balanced realisation."""
-    if r >= ab.shape[0]:
-        return ab, bb, cb, d
-    a11, a12, a21, a22 = ab[:r, :r], ab[:r, r:], ab[r:, :r], ab[r:, r:]
-    m = np.linalg.solve(a22, np.hstack([a21, bb[r:]]))
-    return (a11 - a12 @ m[:, :r], bb[:r] - a12 @ m[:, r:], cb[:, :r] - cb[:, r:] @ m[:, :r],
-            d - cb[:, r:] @ m[:, r:])
-
-
-# ---------------------------------------------------- step 3: the reference
-
-class _Reference:
-    """The FRFs a candidate is judged against, and the judge."""
-
-    def __init__(self, v: Vehicle | None, sys_labels, full, band, n_freq: int):
-        self.v = v
-        inputs, outputs = sys_labels
-        lo, hi = band
-        self.above = 2 * np.pi * np.linspace(hi, ROLLOFF_SPAN * hi, _ROLLOFF_POINTS)
-        if v is not None:
-            try:
-                self.rows = [outputs.index(n) for n in list(DOFS) + list(OUTPUTS)]
-                self.cols = [inputs.index(n) for n in ROAD_INPUTS]
-            except ValueError:
-                raise ParameterError("sys", f"inputs {inputs}, outputs {outputs}",
-                                     "must carry the signals of hisride.lti (inputs "
-                                     f"{', '.join(ROAD_INPUTS)}; outputs {', '.join(DOFS)}, "
-                                     f"{', '.join(OUTPUTS)}) to be checked against the "
-                                     "exact model") from None
-            f, t, h, floor_t, floor_h = _exact_reference(v, band, n_freq)
-            self.names = ([(o, i) for o in DOFS for i in ROAD_INPUTS[:2]]
-                          + [(o, i) for o in OUTPUTS for i in ROAD_INPUTS[:2]])
-            self.grid = 2 * np.pi * f
-            self.exact = np.concatenate([t, h], axis=1)
-            self.floor = None if floor_t is None else np.concatenate([floor_t, floor_h])
-            exact_above = np.abs(np.concatenate(_exact_above(v, hi), axis=1))
-            self.above_ref = np.maximum(exact_above,
-                                        np.abs(self._responses(*full, self.above)))
-        else:
-            self.rows, self.cols = list(range(len(outputs))), list(range(len(inputs)))
-            self.names = [(o, i) for o in outputs for i in inputs]
-            f = np.linspace(lo, hi, n_freq)
-            self.grid = 2 * np.pi * f
-            self.exact = _frf(*full, self.grid)
-            self.floor = None
-            self.above_ref = _frf(*full, self.above)
-        peak = np.max(np.abs(self.exact), axis=0)
-        self.scale = peak if self.floor is None else np.maximum(peak, self.floor)
-        self.above_cap = ROLLOFF_FACTOR * np.max(np.abs(self.above_ref), axis=0) \
-            + MAG_BOUND * self.scale
-        sub = np.unique(np.r_[np.arange(0, self.grid.size, _SCREEN_STEP), self.grid.size - 1])
-        self.coarse = (self.grid[sub], self.exact[sub])
-        sub = np.unique(np.r_[np.arange(0, self.grid.size, _MEDIUM_STEP), self.grid.size - 1])
-        self.medium = (self.grid[sub], self.exact[sub])
-
-    def _select(self, a, b, c, d):
-        """The judged block (B, C, D, D_1): with a vehicle the height
-        response T(s) = G_xi(s) + s G_xidot(s) as one system,
-        C (sI - A)^-1 (B_0 + A B_1) + (D_0 + C B_1) + s D_1 (from
-        s (sI - A)^-1 = I + A (sI - A)^-1, exact for any realisation), so the
-        rate inputs cost no second response; D_1 None without one."""
-        b, c, d = b[:, self.cols], c[self.rows], d[np.ix_(self.rows, self.cols)]
-        if self.v is None:
-            return b, c, d, None
-        b1 = b[:, 2:]
-        return b[:, :2] + a @ b1, c, d[:, :2] + c @ b1, d[:, 2:]
-
-    def _responses(self, a, b, c, d, omega):
-        b, c, d, d1 = self._select(a, b, c, d)
-        g = _frf(a, b, c, d, omega)
-        if d1 is not None and np.any(d1):
-            g += 1j * omega[:, None, None] * d1
-        return g
-
-    def screen(self, cands, limit: float, bound_mag: float, bound_phase: float) -> np.ndarray:
-        """The coarse judge's excess of several candidates at once, each with
-        its poles beyond ``limit`` residualised (``inf``: unstable).
-
-        The candidates (A, B, C, D) are padded to one size with decoupled
-        modes at -1 rad/s (no B, no C: they add nothing to the response) and
-        expanded on one batched eigen-decomposition: one call per batch of
-        orders rather than a dozen per order.  A residualised mode
-        contributes its static gain, -r_i / lambda_i for every frequency,
-        which is what :func:`fast_split` leaves of it.  A candidate whose
-        eigenvectors are ill conditioned (1-norm condition >= 1e8) is split
-        and judged alone (:meth:`judge`).
-        """
-        grid, exact = self.coarse
-        k, n = len(cands), max(c[0].shape[0] for c in cands)
-        p, m = exact.shape[1:]
-        aa = np.tile(-np.eye(n), (k, 1, 1))
-        bb = np.zeros((k, n, m))
-        b1 = np.zeros((k, n, m))
-        cc = np.zeros((k, p, n))
-        dd = np.empty((k, p, m))
-        d1 = np.zeros((k, p, m))
-        for i, (a, b, c, d) in enumerate(cands):
-            r = a.shape[0]
-            aa[i, :r, :r] = a
-            bb[i, :r], cc[i, :, :r], dd[i], d1_i = self._select(a, b, c, d)
-            if d1_i is not None:
-                d1[i], b1[i, :r] = d1_i, b[:, self.cols[2:]]
-        lam, vec = np.linalg.eig(aa)
-        try:
-            inv = np.linalg.inv(vec)
-        except np.linalg.LinAlgError:   # one is defective: it is judged alone
-            inv = np.stack([_inv_or_inf(x) for x in vec])
-        alone = (np.abs(vec).sum(axis=1).max(axis=1)
-                 * np.abs(inv).sum(axis=1).max(axis=1)) >= 1e8
-        fast = np.abs(lam) > limit
-        lam_f = np.where(fast, lam, 1.0)
-        cv = cc @ vec
-        weights = (cv[:, :, :, None] * (inv @ bb)[:, None, :, :]).transpose(0, 2, 1, 3)
-        res = _resolvent(grid, lam)                                        # (k, w, n)
-        res = np.where(fast[:, None, :], -1.0 / lam_f[:, None, :], res)
-        g = (res @ weights.reshape(k, n, -1)).reshape(k, grid.size, p, m)
-        g += dd[:, None]
-        # s D_1, plus a residualised mode's s-term on the rate inputs,
-        # -s c_f b1_f / lambda_f (its height-form weight lacks it)
-        d1 = d1 - (cv * np.where(fast, 1.0 / lam_f, 0.0)[:, None, :]) @ (inv @ b1)
-        if np.any(d1):
-            g += 1j * grid[None, :, None, None] * d1[:, None]
-        mag, phase = entry_errors(g.swapaxes(0, 1), exact[:, None], self.scale)
-        out = np.maximum(mag.max(axis=(1, 2)) / bound_mag, phase.max(axis=(1, 2)) / bound_phase)
-        out[np.where(fast, -1.0, lam.real).max(axis=1) >= 0] = np.inf
-        for i in np.flatnonzero(alone):
-            cand = fast_split(*cands[i], limit)[:4]
-            lam_i = np.linalg.eigvals(cand[0]) if cand[0].size else np.zeros(0)
-            out[i] = np.inf if np.any(lam_i.real >= 0) else \
-                _excess(*self.judge(*cand, coarse=True), bound_mag, bound_phase)
-        return out
-
-    def judge(self, a, b, c, d, coarse: bool = False, medium: bool = False):
-        """(mag, phase, rolloff) arrays per entry of the candidate; ``coarse``:
-        on every :data:`_SCREEN_STEP`-th point of the band grid (to rank only);
-        ``medium``: every :data:`_MEDIUM_STEP`-th (no roll-off).  A subset of the
-        grid with the whole grid's normaliser: its errors never exceed the full
-        judge's, so a candidate it fails, the full judge fails."""
-        if coarse or medium:
-            grid, exact = self.coarse if coarse else self.medium
-            g = self._responses(a, b, c, d, grid)
-            mag, phase = entry_errors(g, exact, self.scale)   # the whole grid's normaliser
-            return mag, phase, np.zeros_like(mag)
-        # the band and the roll-off span in one evaluation (one decomposition)
-        g = self._responses(a, b, c, d, np.concatenate([self.grid, self.above]))
-        mag, phase = entry_errors(g[:self.grid.size], self.exact, self.scale)
-        above = np.max(np.abs(g[self.grid.size:]), axis=0)
-        cap = np.where(self.above_cap > 0, self.above_cap, 1.0)
-        roll = np.where(self.above_cap > 0, above / cap, np.where(above > 0, np.inf, 0.0))
-        return mag, phase, roll
-
-
-@functools.lru_cache(maxsize=64)
-def _exact_reference(v: Vehicle, band: tuple, n_freq: int):
-    return exact_reference(v, band, n_freq)
-
-
-@functools.lru_cache(maxsize=64)
-def _exact_above(v: Vehicle, hi: float):
-    f = np.linspace(hi, ROLLOFF_SPAN * hi, _ROLLOFF_POINTS)
-    t = exact_frf(v, f)
-    return t, outputs_from_frf(v, 2j * np.pi * f, t)
-
-
-def _screened(ref: _Reference, ab, bb, cb, d, top: int, limit: float, mag: float,
-              phase: float):
-    """(r, candidate, coarse excess) for r = 0..top in order, screened
-    :data:`_SCREEN_BATCH` orders at a time (a search that stops early builds
-    and screens at most one batch more than it needs)."""
-    for start in range(0, top + 1, _SCREEN_BATCH):
-        orders = range(start, min(start + _SCREEN_BATCH, top + 1))
-        cands = [_spa(ab, bb, cb, d, r) for r in orders]
-        yield from zip(orders, cands, ref.screen(cands, limit, mag, phase))
-
-
 def _cond(a) -> float:
     return float(np.linalg.cond(a)) if a.size else 1.0
-
-
-def _excess(mag, phase, roll, bound_mag, bound_phase) -> float:
-    return float(max(np.max(mag) / bound_mag, np.max(phase) / bound_phase, np.max(roll)))
 
 
 # ----------------------------------------------------------------- public
@@ -719,6 +390,6 @@ def reduce_for(v: Vehicle, sys: control.StateSpace | None = None, band_hz=(0.0, 
     if not isinstance(v, Vehicle):
         raise ParameterError("v", v, "must be a hisride Vehicle (e.g. hisride.typical())")
     if sys is None:
-        from .statespace import lti
+        from ..statespace import lti
         sys = lti(v, band_hz=band_hz)
     return reduction(sys, v, band_hz, name=name, **kwargs).sys
