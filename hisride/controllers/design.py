@@ -45,7 +45,9 @@ class H2Weights:
     keeps the mean ride height.  The flat travel weight alone does not say
     so, because the design's road filters (fitted down to
     :data:`EVAL_FIT_BAND`, 0.002 Hz at 20 m/s) carry little power there;
-    the optimum then puts a negative static spring across the struts
+    with velocity sensors that see DC (``velocity_highpass_hz=0``; the
+    numbers of this paragraph) the optimum then puts a negative static
+    spring across the struts
     (u_l = 32.8 e_l + 23.4 e_r kN/m on the canonical car: -56 kN/m per strut
     in bounce against the passive 16.6 kN/m) and holds the body up by its
     integrated velocity, i.e. by its ABSOLUTE height (a controller pole at
@@ -71,7 +73,11 @@ class H2Weights:
     integrated accelerometer gives anyway) costs 0.01 % of the H2 cost and
     nothing of the ride benefit; the grade offset then decays (0.45 mm
     after 15 minutes, none after an hour) and the exact and LTI evaluations
-    agree within 0.6 % on every key at 10-30 m/s.
+    agree within 0.6 % on every key at 10-30 m/s.  The static extension
+    gain is then a softening 6.7 kN/m per strut in bounce (the passive
+    springs, 16.6 kN/m, still hold the car); with the high-pass alone
+    (``travel_quasistatic=0``) the design no longer fights the long waves
+    either (10.3 mm travel on the exact and the LTI model alike).
 
     Attributes
     ----------
