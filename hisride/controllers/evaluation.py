@@ -1,7 +1,7 @@
-"""The ride table of a closed loop: the LTI loop :func:`closed_loop`, by
+"""The ride table of a closed loop: the LTI loop (:func:`closed_loop`), by
 band-limited H2 on the LTI model or by quadrature on the exact model
-:func:`closed_loop_rms`, and the road-filter fit both the design and the
-evaluation use :func:`road_fit`."""
+(:func:`closed_loop_rms`), and the road-filter fit both the design and the
+evaluation use (:func:`road_fit`)."""
 
 from __future__ import annotations
 
