@@ -16,7 +16,6 @@ shaping filters' fit error (hundredths of a dB) and the LTI model's (< 1 %).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -356,37 +355,30 @@ def weighted_vehicle(v: Vehicle, sys=None, inputs=None, outputs=None) -> control
     """
     inputs = tuple(ROAD_INPUTS) if inputs is None else tuple(inputs)
     outputs = tuple(RMS_KEYS) if outputs is None else tuple(outputs)
-    key = None if sys is None else (
+    # the join once per car, model and signals; the model by its values and
+    # labels, so a system changed in place is a new one
+    key = (v, None if sys is None else (
         tuple(np.asarray(m, dtype=float).tobytes() for m in (sys.A, sys.B, sys.C, sys.D))
-        + (sys.nstates, sys.ninputs, tuple(sys.input_labels), tuple(sys.output_labels),
-           tuple(sys.state_labels), sys.name))
-    a, b, c, d, states = _weighted(v, key, inputs, outputs)
-    return control.ss(a, b, c, d, inputs=list(inputs), outputs=list(outputs),
-                      states=list(states), name=safe_name(f"weighted_{v.name}"))
+        + (tuple(sys.input_labels), tuple(sys.output_labels), tuple(sys.state_labels),
+           sys.name)), inputs, outputs)
+    joined = _WEIGHTED_JOINS.pop(key, None)
+    if joined is None:
+        # a fresh copy of the model into the join: a StateSpace evaluates its
+        # dynamics with the matrices it was built with, not ones changed since
+        model = None if sys is None else control.ss(sys)
+        joined = control.ss(control.interconnect(
+            _weighted_blocks(v, model), inplist=list(inputs), outlist=list(outputs),
+            inputs=list(inputs), outputs=list(outputs), name=safe_name(f"weighted_{v.name}"),
+            check_unused=False))
+    _WEIGHTED_JOINS[key] = joined                    # the most recent last
+    while len(_WEIGHTED_JOINS) > _WEIGHTED_KEEP:
+        _WEIGHTED_JOINS.pop(next(iter(_WEIGHTED_JOINS)))
+    return control.ss(joined)                        # a copy: the caller may change it
 
 
-@functools.lru_cache(maxsize=16)
-def _weighted(v: Vehicle, key, inputs: tuple, outputs: tuple):
-    """(A, B, C, D, state labels) of :func:`weighted_vehicle`, once per car,
-    model (by the values of its matrices and its labels, so a system changed
-    in place is a new one) and signal choice: evaluating several controllers
-    on one plant joins the weightings once."""
-    if key is None:
-        sys = None
-    else:
-        n, m = key[4], key[5]
-        a, b, c, d = (np.frombuffer(x, dtype=float) for x in key[:4])
-        p = len(key[7])
-        sys = control.ss(a.reshape(n, n), b.reshape(n, m), c.reshape(p, n), d.reshape(p, m),
-                         inputs=list(key[6]), outputs=list(key[7]), states=list(key[8]),
-                         name=key[9])
-    ic = control.interconnect(_weighted_blocks(v, sys), inplist=list(inputs),
-                              outlist=list(outputs), inputs=list(inputs),
-                              outputs=list(outputs), check_unused=False)
-    out = tuple(np.array(m, dtype=float) for m in (ic.A, ic.B, ic.C, ic.D))
-    for m in out:
-        m.setflags(write=False)
-    return out + (tuple(ic.state_labels),)
+#: Joins :func:`weighted_vehicle` keeps (least recently used dropped first).
+_WEIGHTED_KEEP = 16
+_WEIGHTED_JOINS: dict = {}
 
 
 @dataclass(frozen=True)

@@ -198,15 +198,17 @@ _ABSOLUTE_VELOCITIES = ("ydot_bl", "ydot_br", "ydot", "thetadot", "ydot_wl", "yd
 
 
 def _velocity_highpass(meas, hz: float):
-    """s / (s + w_h) on each absolute velocity among ``meas`` (outputs
-    ``<name>_ac``), w_h = 2 pi hz; None when there is none or hz = 0."""
-    names = [n for n in meas if n in _ABSOLUTE_VELOCITIES]
-    if hz <= 0 or not names:
-        return None
+    """(block, sensed): s / (s + w_h), w_h = 2 pi hz, on each absolute velocity
+    among ``meas`` (output ``<name>_ac``), None when there is none or hz = 0;
+    and the signals the sensors give, ``meas`` with those renamed."""
+    names = [n for n in meas if n in _ABSOLUTE_VELOCITIES] if hz > 0 else []
+    sensed = [f"{n}_ac" if n in names else n for n in meas]
+    if not names:
+        return None, sensed
     wh, k = 2 * np.pi * hz, len(names)
     return control.ss(-wh * np.eye(k), np.eye(k), -wh * np.eye(k), np.eye(k), inputs=names,
                       outputs=[f"{n}_ac" for n in names], states=[f"{n}_ac_x" for n in names],
-                      name="velocity_highpass")
+                      name="velocity_highpass"), sensed
 
 
 def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights = H2Weights(),
@@ -274,10 +276,9 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
                                               "deflection_right", "y_wl", "y_wr", "y", "theta")
              else weights.noise_velocity for n in meas]
     n_y = len(meas)
-    hp = _velocity_highpass(meas, weights.velocity_highpass_hz)
+    hp, sensed = _velocity_highpass(meas, weights.velocity_highpass_hz)
     if hp is not None:
         blocks.append(hp)
-    sensed = [f"{m}_ac" if hp is not None and m in hp.input_labels else m for m in meas]
     sensors = control.ss(np.zeros((0, 0)), np.zeros((0, 2 * n_y)), np.zeros((n_y, 0)),
                          np.hstack([np.eye(n_y), np.diag(noise)]),
                          inputs=sensed + [f"n_{m}" for m in meas],
@@ -430,16 +431,13 @@ def h2_design(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights = 
     p = linalg.solve_continuous_lyapunov(acl, -bcl @ bcl.T)
     cost = float(np.trace(ccl @ p @ ccl.T))
     meas = list(plant.measurements)
-    hp = _velocity_highpass(meas, plant.highpass_hz)
-    sensed = [f"{m}_ac" if hp is not None and m in hp.input_labels else m for m in meas]
+    hp, sensed = _velocity_highpass(meas, plant.highpass_hz)
     controller = control.ss(ak, bk, ck, dk, inputs=sensed, outputs=list(ACTUATOR_INPUTS),
                             states=[f"k{i}" for i in range(ak.shape[0])], name=method)
     if hp is not None:      # the sensors' high-pass is part of the law: it takes the signals
-        ic = control.interconnect([hp, controller], inplist=meas, outlist=list(ACTUATOR_INPUTS),
-                                  check_unused=False)
-        controller = control.ss(ic.A, ic.B, ic.C, ic.D, inputs=meas,
-                                outputs=list(ACTUATOR_INPUTS), states=list(ic.state_labels),
-                                name=method)
+        controller = control.ss(control.interconnect(
+            [hp, controller], inplist=meas, outlist=list(ACTUATOR_INPUTS), inputs=meas,
+            outputs=list(ACTUATOR_INPUTS), name=method, check_unused=False))
     car = lti(v, actuators=True) if sys is None else sys
     poles = control.poles(closed_loop(v, controller, sys=car))
     if np.max(poles.real) >= 0:

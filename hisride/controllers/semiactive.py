@@ -110,13 +110,12 @@ def simulate_clipped(v: Vehicle, design: ActiveDesign, road: Road, speed: float,
     outs = list(RMS_KEYS) + ["edot_l", "edot_r"] + meas
     car = weighted_vehicle(v, plant, inputs=list(ROAD_INPUTS) + list(ACTUATOR_INPUTS),
                            outputs=outs)
-    hp = _velocity_highpass(meas, design.plant.highpass_hz)
+    hp, sensed = _velocity_highpass(meas, design.plant.highpass_hz)
     if hp is not None:      # the observer reads what the design's sensors give
-        sensed = [f"{m}_ac" if m in hp.input_labels else m for m in meas]
         outs = list(RMS_KEYS) + ["edot_l", "edot_r"] + sensed
         ins = list(ROAD_INPUTS) + list(ACTUATOR_INPUTS)
-        ic = control.interconnect([car, hp], inplist=ins, outlist=outs, check_unused=False)
-        car = control.ss(ic.A, ic.B, ic.C, ic.D, inputs=ins, outputs=outs)
+        car = control.ss(control.interconnect([car, hp], inplist=ins, outlist=outs, inputs=ins,
+                                              outputs=outs, check_unused=False))
         meas = sensed
     a, _, b2, _, c2, _, _, _, _ = design.plant.parts()
     kx, ell = design.state_gain, design.observer_gain
