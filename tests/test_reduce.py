@@ -290,3 +290,20 @@ def test_batched_screen_equals_each_candidate_judged_alone(index):
         assert split[4] == 1
         assert got == pytest.approx(
             judge._excess(*ref.judge(*split[:4], coarse=True), 0.01, 1.0), rel=1e-9)
+
+
+def test_eigenbasis_inverse_one_or_a_stack_and_singular():
+    """eigenbasis_inverse: V^-1 and ||V||_1 ||V^-1||_1 equal numpy's own for one
+    matrix and for each matrix of a stack; a singular V (no eigenbasis) reads
+    an infinite condition number without spoiling the others of its stack."""
+    from hisride.eigen import eigenbasis_inverse
+    v = np.random.default_rng(3).standard_normal((5, 5))
+    inv, cond = eigenbasis_inverse(v)
+    np.testing.assert_allclose(inv, np.linalg.inv(v), rtol=1e-12)
+    assert cond == pytest.approx(np.linalg.norm(v, 1) * np.linalg.norm(np.linalg.inv(v), 1),
+                                 rel=1e-12)
+    singular = np.ones((5, 5))
+    inv_s, cond_s = eigenbasis_inverse(np.stack([v, singular, np.zeros((5, 5))]))
+    assert cond_s[0] == pytest.approx(cond, rel=1e-12) and np.isinf(cond_s[1:]).all()
+    np.testing.assert_allclose(inv_s[0], inv, rtol=1e-12)
+    assert np.isinf(eigenbasis_inverse(singular)[1])

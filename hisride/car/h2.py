@@ -45,6 +45,7 @@ import math
 import control
 import numpy as np
 
+from ..eigen import eigenbasis_inverse
 from ..errors import ModelError, ParameterError
 from ..iso2631 import weighting_block
 from ..params import safe_name
@@ -246,9 +247,8 @@ class ModalPlant:
         self.system = system
         self.poles = lam
         if lam.size:
-            vinv = np.linalg.inv(vec)
-            # the 1-norm condition number (within a factor n of the 2-norm's; no SVD)
-            self.cond = float(np.linalg.norm(vec, 1) * np.linalg.norm(vinv, 1))
+            vinv, cond = eigenbasis_inverse(vec)   # inf for a defective A
+            self.cond = float(cond)
             self.left = vinv @ b
         else:
             self.cond, self.left = 1.0, np.zeros((0, b.shape[1]))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from ..eigen import eigenbasis_inverse
 from ..errors import ModelError
 
 #: Hankel singular values below this fraction of the largest are the
@@ -75,15 +76,6 @@ def _resolvent(omega: np.ndarray, lam: np.ndarray) -> np.ndarray:
     return out
 
 
-def _inv_or_inf(v: np.ndarray) -> np.ndarray:
-    """V^-1, or inf everywhere for a singular V (no eigenbasis: the caller then
-    reads an infinite condition number)."""
-    try:
-        return np.linalg.inv(v)
-    except np.linalg.LinAlgError:
-        return np.full_like(v, np.inf)
-
-
 def _frf(a, b, c, d, omega) -> np.ndarray:
     """C (j omega I - A)^-1 B + D, shape (n_omega, p, m): eigen-decomposition,
     one linear solve per frequency when the eigenvectors are ill conditioned."""
@@ -91,9 +83,8 @@ def _frf(a, b, c, d, omega) -> np.ndarray:
     if n == 0:
         return np.broadcast_to(d.astype(complex), (omega.size,) + d.shape).copy()
     lam, vec = np.linalg.eig(a)
-    inv = _inv_or_inf(vec)
-    # 1-norm condition number (an SVD per call costs more than the rest here)
-    if np.abs(vec).sum(axis=0).max() * np.abs(inv).sum(axis=0).max() < 1e8:
+    inv, cond = eigenbasis_inverse(vec)      # no SVD: it costs more than the rest here
+    if cond < 1e8:
         cv, wb = c @ vec, inv @ b
         res = _resolvent(omega, lam)
         p, m = c.shape[0], b.shape[1]

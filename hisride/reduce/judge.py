@@ -9,12 +9,13 @@ import functools
 import numpy as np
 
 from ..accuracy import MAG_BOUND, entry_errors, exact_reference
+from ..eigen import eigenbasis_inverse
 from ..errors import ParameterError
 from ..mechanics import DOFS
 from ..params import Vehicle
 from ..statespace import ROAD_INPUTS
 from ..vehicle import OUTPUTS, frf as exact_frf, outputs_from_frf
-from .construct import _frf, _inv_or_inf, _resolvent, _spa, fast_split
+from .construct import _frf, _resolvent, _spa, fast_split
 
 #: Above-band magnitude allowance over the reference's largest value [-].
 ROLLOFF_FACTOR = 1.1
@@ -126,12 +127,8 @@ class _Reference:
             if d1_i is not None:
                 d1[i], b1[i, :r] = d1_i, b[:, self.cols[2:]]
         lam, vec = np.linalg.eig(aa)
-        try:
-            inv = np.linalg.inv(vec)
-        except np.linalg.LinAlgError:   # one is defective: it is judged alone
-            inv = np.stack([_inv_or_inf(x) for x in vec])
-        alone = (np.abs(vec).sum(axis=1).max(axis=1)
-                 * np.abs(inv).sum(axis=1).max(axis=1)) >= 1e8
+        inv, cond = eigenbasis_inverse(vec)
+        alone = cond >= 1e8
         fast = np.abs(lam) > limit
         lam_f = np.where(fast, lam, 1.0)
         cv = cc @ vec
