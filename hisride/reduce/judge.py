@@ -80,19 +80,20 @@ class _Reference:
         self.medium = (self.grid[sub], self.exact[sub])
 
     def _select(self, a, b, c, d):
-        """The judged block (B, C, D, D_1): with a vehicle the height
+        """The judged block (B, C, D, D_1, B_1): with a vehicle the height
         response T(s) = G_xi(s) + s G_xidot(s) as one system,
         C (sI - A)^-1 (B_0 + A B_1) + (D_0 + C B_1) + s D_1 (from
         s (sI - A)^-1 = I + A (sI - A)^-1, exact for any realisation), so the
-        rate inputs cost no second response; D_1 None without one."""
+        rate inputs cost no second response; D_1 and B_1 (the rate columns)
+        None without one."""
         b, c, d = b[:, self.cols], c[self.rows], d[np.ix_(self.rows, self.cols)]
         if self.v is None:
-            return b, c, d, None
+            return b, c, d, None, None
         b1 = b[:, 2:]
-        return b[:, :2] + a @ b1, c, d[:, :2] + c @ b1, d[:, 2:]
+        return b[:, :2] + a @ b1, c, d[:, :2] + c @ b1, d[:, 2:], b1
 
     def _responses(self, a, b, c, d, omega):
-        b, c, d, d1 = self._select(a, b, c, d)
+        b, c, d, d1, _ = self._select(a, b, c, d)
         g = _frf(a, b, c, d, omega)
         if d1 is not None and np.any(d1):
             g += 1j * omega[:, None, None] * d1
@@ -123,9 +124,9 @@ class _Reference:
         for i, (a, b, c, d) in enumerate(cands):
             r = a.shape[0]
             aa[i, :r, :r] = a
-            bb[i, :r], cc[i, :, :r], dd[i], d1_i = self._select(a, b, c, d)
+            bb[i, :r], cc[i, :, :r], dd[i], d1_i, b1_i = self._select(a, b, c, d)
             if d1_i is not None:
-                d1[i], b1[i, :r] = d1_i, b[:, self.cols[2:]]
+                d1[i], b1[i, :r] = d1_i, b1_i
         lam, vec = np.linalg.eig(aa)
         inv, cond = eigenbasis_inverse(vec)
         alone = cond >= 1e8
