@@ -30,7 +30,7 @@ from .road import Road, check_speed, fit_band_for, road_block, spectral_matrix
 from .statespace import ROAD_INPUTS, vehicle_blocks
 from .vehicle import OUTPUTS, check_band, check_freqs_hz, check_vehicle, output_frf
 
-__all__ = ["RMS_KEYS", "check_road", "check_speeds", "finite_rms", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle", "WEIGHTED",
+__all__ = ["RMS_KEYS", "check_road", "check_speeds", "finite_rms", "response_psd", "rms_quadrature", "ride_system", "weighted_vehicle", "weighted_blocks", "WEIGHTED",
            "rms_h2", "band_gramian", "adaptive_quad", "adaptive_quad_psd", "RideRMS", "rms_table", "Simulation",
            "simulate"]
 
@@ -310,14 +310,17 @@ def ride_system(v: Vehicle, road: Road, speed: float, sys=None, band_hz=(0.0, 20
     # one flat interconnect (no nesting): it is the expensive step of a design sweep
     band = check_band(band_hz)
     blocks = [road_block(road, v.body.track_width, speed, **fit),
-              *_weighted_blocks(v, sys, band if math.isfinite(band[1]) else (0.0, 20.0))]
+              *weighted_blocks(v, sys, band if math.isfinite(band[1]) else (0.0, 20.0))]
     return control.interconnect(blocks, inplist=["w_in", "w_anti"], outlist=list(RMS_KEYS),
                                 inputs=["w_in", "w_anti"], outputs=list(RMS_KEYS),
                                 name=safe_name(f"ride_{v.name}_{speed:g}"), check_unused=False)
 
 
-def _weighted_blocks(v: Vehicle, sys=None, band_hz=(0.0, 20.0)) -> list:
-    # the vehicle model sized for the band it will be evaluated over
+def weighted_blocks(v: Vehicle, sys=None, band_hz=(0.0, 20.0)) -> list:
+    """The vehicle's blocks (``sys``, else :func:`hisride.statespace.vehicle_blocks`
+    sized for ``band_hz``) and the ISO 2631-1 weighting blocks on its
+    accelerations (bounce_acc -> Wk -> bounce_acc_wk, roll_acc -> We ->
+    roll_acc_we), for ``control.interconnect``."""
     vehicle = vehicle_blocks(v, band_hz=band_hz) if sys is None else [sys]
     return vehicle + [weighting_block("Wk", "bounce_acc", "bounce_acc_wk"),
                       weighting_block("We", "roll_acc", "roll_acc_we")]
@@ -367,7 +370,7 @@ def weighted_vehicle(v: Vehicle, sys=None, inputs=None, outputs=None) -> control
         # dynamics with the matrices it was built with, not ones changed since
         model = None if sys is None else control.ss(sys)
         joined = control.ss(control.interconnect(
-            _weighted_blocks(v, model), inplist=list(inputs), outlist=list(outputs),
+            weighted_blocks(v, model), inplist=list(inputs), outlist=list(outputs),
             inputs=list(inputs), outputs=list(outputs), name=safe_name(f"weighted_{v.name}"),
             check_unused=False))
     _WEIGHTED_JOINS[key] = joined                    # the most recent last

@@ -11,9 +11,8 @@ import numpy as np
 from scipy import linalg
 
 from ..errors import ModelError, ParameterError
-from ..iso2631 import weighting_block
 from ..params import Vehicle, safe_name
-from ..ride import band_gramian, check_road
+from ..ride import band_gramian, check_road, weighted_blocks
 from ..road import Road, check_speed, road_block
 from ..statespace import ACTUATOR_INPUTS, lti
 from ..vehicle import check_vehicle
@@ -245,10 +244,9 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
     meas = _check_inputs(list(measurements))
     plant = lti(v, actuators=True) if sys is None else _check_plant(sys)
     rb = road_block(road, v.body.track_width, speed, **road_fit(speed))
-    wk = weighting_block("Wk", "bounce_acc", "bounce_acc_wk")
-    we = weighting_block("We", "roll_acc", "roll_acc_we")
+    car = weighted_blocks(v, plant)                     # the plant and Wk, We
     # the passive car (u = 0) at this speed: the normalisers, full band
-    passive_sys = control.interconnect([rb, plant, wk, we], inplist=["w_in", "w_anti"],
+    passive_sys = control.interconnect([rb, *car], inplist=["w_in", "w_anti"],
                                        outlist=list(_REGULATED), check_unused=False)
     p0 = band_gramian(np.asarray(passive_sys.A), np.asarray(passive_sys.B))
     c0 = np.asarray(passive_sys.C)
@@ -286,7 +284,7 @@ def design_plant(v: Vehicle, road: Road, speed: float = 20.0, weights: H2Weights
     w_names = ["w_in", "w_anti"] + [f"n_{m}" for m in meas]
     inputs = w_names + list(ACTUATOR_INPUTS)
     outputs = z_names + [f"m_{m}" for m in meas]
-    g = control.interconnect([rb, plant, wk, we, *blocks, regulated, sensors], inplist=inputs,
+    g = control.interconnect([rb, *car, *blocks, regulated, sensors], inplist=inputs,
                              outlist=outputs, inputs=inputs, outputs=outputs,
                              name=safe_name(f"design_{v.name}_{speed:g}"), check_unused=False)
     a, b, c, d = (np.asarray(m) for m in (g.A, g.B, g.C, g.D))
